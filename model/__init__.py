@@ -1,0 +1,8 @@
+"""The formation model: identical agents that self-organise into a line, column or wedge."""
+
+from model import invariants
+from model.controller import ProtocolError
+from model.model import FormationModel
+from model.state import Formation
+
+__all__ = ["Formation", "FormationModel", "ProtocolError", "invariants"]

@@ -1,0 +1,130 @@
+"""The dispatcher: finds the row of the rule table that fires for a message and runs it."""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import TYPE_CHECKING
+
+from model.actions import ACTIONS, PREDICATES, Context
+from model.messages import Message, Payload
+from model.rules import Rule, rows_for
+from model.state import Signal
+
+if TYPE_CHECKING:
+    from model.agents import FormationAgent
+    from model.model import FormationModel
+
+INTERNAL_CAUSE = ("internal", -1)
+MAX_INTERNAL_FIRINGS = 32
+
+
+class ProtocolError(RuntimeError):
+    """No row of the table fires for a message: a gap in the rules, never a user error."""
+
+
+def guard_holds(rule: Rule, agent: FormationAgent, msg: Message) -> bool:
+    """True when the agent's state and the message satisfy the row's guard."""
+    for name, wanted in rule.when.items():
+        value = getattr(agent, name)
+        if isinstance(wanted, frozenset):
+            if value not in wanted:
+                return False
+        elif value is not wanted:
+            return False
+    for cond in rule.conds:
+        negate = cond.startswith("!")
+        if PREDICATES[cond.lstrip("!")](agent, msg) == negate:
+            return False
+    return True
+
+
+def select(agent: FormationAgent, msg: Message) -> Rule | None:
+    """The first row, in table order, whose signal and guard match."""
+    for rule in rows_for(msg.signal):
+        if guard_holds(rule, agent, msg):
+            return rule
+    return None
+
+
+class Controller:
+    """Runs the rule table for every agent: one controller, the same for all (section 3.3.2)."""
+
+    def __init__(self, model: FormationModel) -> None:
+        self.model = model
+        self.fired: Counter[str] = Counter()
+
+    def deliver(self, msg: Message) -> None:
+        """A message reaches its receiver: fire its row, then any mail it was keeping."""
+        agent = msg.receiver
+        if self.fire(agent, msg):
+            self._drain(agent)
+        if agent.is_leader:
+            self.run_internal(agent)
+
+    def fire(self, agent: FormationAgent, msg: Message) -> bool:
+        """Fire the matching row; False if the row only deferred the message."""
+        rule = select(agent, msg)
+        if rule is None:
+            raise ProtocolError(
+                f"no rule for {msg.signal} at agent {agent.unique_id} "
+                f"(SF={agent.SF}, R={agent.R}, A={agent.A}, RN={agent.RN}, F={agent.F}, "
+                f"B={agent.B}) from {None if msg.sender is None else msg.sender.unique_id}"
+            )
+        ctx = Context(self.model, agent, msg, msg.payload.copy(), msg.cause)
+        for name in rule.actions:
+            ACTIONS[name](ctx)
+        if ctx.deferred:
+            return False
+        for name, value in rule.updates.items():
+            setattr(agent, name, value)
+        self.fired[rule.label] += 1
+        for signal, dest in rule.outputs:
+            self._emit(ctx, signal, dest)
+        return True
+
+    def run_internal(self, agent: FormationAgent) -> None:
+        """Fire the leader's internal rows (input signal None) until none applies."""
+        for _ in range(MAX_INTERNAL_FIRINGS):
+            if not agent.is_leader:
+                return
+            msg = Message(Signal.NONE, None, agent, INTERNAL_CAUSE, Payload())
+            if select(agent, msg) is None:
+                return
+            self.fire(agent, msg)
+            self._drain(agent)
+        raise ProtocolError(f"internal rows of agent {agent.unique_id} do not settle")
+
+    def _drain(self, agent: FormationAgent) -> None:
+        """Retry kept mail in arrival order while it makes progress."""
+        while agent.deferred:
+            batch, agent.deferred = agent.deferred, []
+            progressed = False
+            for msg in batch:
+                progressed = self.fire(agent, msg) or progressed
+            if not progressed:
+                return
+
+    def _emit(self, ctx: Context, signal: Signal, dest: str) -> None:
+        agent = ctx.agent
+        if dest == "self":
+            self.fire(agent, Message(signal, None, agent, ctx.cause, ctx.out))
+            return
+        if dest == "both":
+            receivers = [(agent.left_n, "left"), (agent.right_n, "right")]
+        elif dest in ("left", "right"):
+            receivers = [(agent.neighbour(dest), dest)]
+        elif dest == "sender":
+            receivers = [(ctx.msg.sender, dest)]
+        elif dest == "inward":
+            receivers = [(agent.neighbour(agent.inward_side), dest)]
+        elif dest == "outward":
+            receivers = [(agent.neighbour(agent.outward_side), dest)]
+        elif dest == "join_side":
+            receivers = [(agent.neighbour(agent.join_side), dest)]
+        else:
+            receivers = [(ctx.targets.get(dest), dest)]
+        for receiver, key in receivers:
+            if receiver is None:
+                continue
+            payload = ctx.payload_for.get(key) or ctx.payload_for.get(dest) or ctx.out
+            self.model.network.send(Message(signal, agent, receiver, ctx.cause, payload))

@@ -1,0 +1,55 @@
+"""Formation frame and ideal slots (PROTOCOL-NOTES, "Frame and slots").
+
+Offsets are in the formation frame, in units of the spacing d: x lateral (right positive),
+y along the heading (forward positive).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from model.state import Formation
+
+
+def unit_heading(heading: Sequence[float]) -> tuple[float, float]:
+    """The heading h as a unit vector; ValueError for a zero or malformed vector."""
+    if len(heading) != 2:
+        raise ValueError(f"heading {list(heading)!r}: expected two numbers [hx, hy]")
+    hx, hy = (float(v) for v in heading)
+    norm = math.hypot(hx, hy)
+    if not math.isfinite(norm) or norm == 0.0:
+        raise ValueError(f"heading {list(heading)!r}: expected a non-zero finite vector")
+    return (hx / norm, hy / norm)
+
+
+def right_vector(heading: tuple[float, float]) -> tuple[float, float]:
+    """r: the heading turned -90 degrees."""
+    hx, hy = heading
+    return (hy, -hx)
+
+
+def to_world(
+    offset: Sequence[float], origin: Sequence[float], heading: tuple[float, float], spacing: float
+) -> np.ndarray:
+    """World coordinates of a frame offset."""
+    rx, ry = right_vector(heading)
+    hx, hy = heading
+    x, y = offset
+    return np.array(
+        [origin[0] + spacing * (x * rx + y * hx), origin[1] + spacing * (x * ry + y * hy)]
+    )
+
+
+def ideal_slot(formation: Formation, side: str, index: int) -> tuple[float, float]:
+    """Slot of the index-th member from the leader on one side (column: index behind the leader)."""
+    if index == 0:
+        return (0.0, 0.0)
+    sign = 1.0 if side == "right" else -1.0
+    if formation is Formation.LINE:
+        return (sign * index, 0.0)
+    if formation is Formation.WEDGE:
+        return (sign * index, -float(index))
+    return (0.0, -float(index))

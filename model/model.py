@@ -1,0 +1,398 @@
+"""FormationModel: identical agents self-organise into a line, column or wedge (Mesa events)."""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mesa import DataCollector, Model
+from mesa.experimental.continuous_space import ContinuousSpace
+
+from model.agents import FormationAgent
+from model.controller import Controller, ProtocolError
+from model.geometry import right_vector, unit_heading
+from model.messages import Message
+from model.network import LATENCY_MODELS, Network, make_latency_sampler
+from model.scenario import (
+    ScriptEvent,
+    Selector,
+    check_number,
+    check_switch_sequence,
+    generated_arrivals,
+    parse_events,
+    parse_formation,
+    parse_switch,
+    read_scenario,
+)
+from model.shape import slot_errors
+from model.state import Formation, Role, Signal, Status
+
+SNAPSHOT_SCHEMA = 1
+MET_ROLE = {
+    Signal.ANSWER_B: "leader",
+    Signal.ANSWER_C: "right_follower",
+    Signal.ANSWER_D: "left_follower",
+}
+SPAWN_DISTANCE = 3.0  # a newcomer appears this many spacings from the member it meets
+
+
+class FormationModel(Model):
+    """The behaviour-level simulation of section 4.1 as a discrete-event Mesa model.
+
+    Args:
+        n_agents: total number of agents N, the initial leader included (default 11, the
+            thesis's scenario); not with ``events``.
+        formation: the shape F the initial leader is given: ``line``, ``column`` or ``wedge``.
+        arrival: which member each free agent meets: ``random``, ``leader``, ``left_end``,
+            ``right_end`` or ``alternate_ends``; not with ``events``.
+        arrival_interval: time between arrivals; 0 brings every agent at t = 0.
+        latency: message latency (mean, for the random models), > 0.
+        latency_model: ``constant``, ``uniform`` (0.5 to 1.5 latency) or ``exponential``.
+        spacing: the distance d between neighbouring slots, > 0.
+        heading: the formation's heading, a 2-vector.
+        switches: switch orders ``"FORMATION@T"`` given to the leader, e.g. ``["line@200"]``.
+        events: explicit scenario events (see ``model.scenario``) instead of the generated ones.
+        formation_velocity: fv, the formation's speed along its heading (0: it stays put).
+        timed_moves: actions take distance / fv instead of completing at once (needs fv > 0).
+        trace: keep a record of every message sent (``model.network.trace``).
+        rng: seed of the model's random number generator.
+    """
+
+    def __init__(
+        self,
+        n_agents: int | None = None,
+        formation: str = "wedge",
+        arrival: str | None = None,
+        arrival_interval: float = 20.0,
+        latency: float = 1.0,
+        latency_model: str = "constant",
+        spacing: float = 1.0,
+        heading: Sequence[float] = (0.0, 1.0),
+        switches: Sequence[str | tuple[str, float]] = (),
+        events: Sequence[Mapping[str, Any] | ScriptEvent] | None = None,
+        formation_velocity: float = 0.0,
+        timed_moves: bool = False,
+        trace: bool = False,
+        rng: int | None = None,
+    ) -> None:
+        self.formation = parse_formation(formation)
+        check_number(latency, "latency", strict=True)
+        check_number(spacing, "spacing", strict=True)
+        check_number(arrival_interval, "arrival_interval")
+        check_number(formation_velocity, "formation_velocity")
+        if latency_model not in LATENCY_MODELS:
+            raise ValueError(
+                f"latency_model {latency_model!r}: expected one of {', '.join(LATENCY_MODELS)}"
+            )
+        if timed_moves and formation_velocity <= 0:
+            raise ValueError(
+                f"timed_moves=True with formation_velocity {formation_velocity!r}: "
+                "timed moves need formation_velocity > 0"
+            )
+        self.heading = unit_heading(heading)
+        script = self._script_from(n_agents, arrival, arrival_interval, switches, events)
+        check_switch_sequence(self.formation, script)
+
+        super().__init__(rng=rng)
+        self.spacing = float(spacing)
+        self.latency = float(latency)
+        self.formation_velocity = float(formation_velocity)
+        self.timed_moves = bool(timed_moves)
+        self.n_arrivals = sum(1 for e in script if e.arrive is not None)
+        bound = 1e6 * self.spacing
+        self.space = ContinuousSpace(
+            [[-bound, bound], [-bound, bound]], random=self.random, n_agents=self.n_arrivals + 1
+        )
+        self.controller = Controller(self)
+        self.network = Network(
+            self,
+            make_latency_sampler(self, self.latency, latency_model),
+            self.controller.deliver,
+            self._deliver_orders,
+        )
+        if trace:
+            self.network.trace = []
+        self._origin = np.zeros(2)
+        self._motion_end = 0.0
+        self._last_script_time = 0.0
+        self.joins: dict[int, dict[str, Any]] = {}
+        self.members: list[FormationAgent] = []
+        self.balance_maneuvers = 0
+        self.leader_reassignments = 0
+        self.switch_orders = 0
+        self.switches = 0
+        self._pending_orders: list[Formation] = []
+        self._arrivals_made = 0
+        self.time_to_rest: float | None = None
+
+        leader = FormationAgent(self, self._origin.copy())
+        leader.SF = Status.IN_FORMATION
+        leader.R = Role.LEADER
+        leader.offset = [0.0, 0.0]
+        self.members.append(leader)
+        self.leader_agent = leader
+
+        self._script = deque(script)
+        for t in sorted({e.t for e in script}):
+            self.schedule_event(self._run_script, at=t)
+        self.datacollector = DataCollector(
+            model_reporters={
+                "members": lambda m: len(m.members),
+                "messages_total": lambda m: m.network.total,
+                "balance_maneuvers": "balance_maneuvers",
+                "leader_reassignments": "leader_reassignments",
+                "switches": "switches",
+            }
+        )
+        self.running = True
+
+    # --- construction ----------------------------------------------------------------
+    @classmethod
+    def from_scenario(
+        cls, source: Mapping[str, Any] | str | Path, rng: int | None = None, **overrides: Any
+    ) -> FormationModel:
+        """A model driven by a scenario dict or JSON file."""
+        kwargs = read_scenario(source)
+        kwargs.update(overrides)
+        return cls(rng=rng, **kwargs)
+
+    @staticmethod
+    def _script_from(
+        n_agents: int | None,
+        arrival: str | None,
+        interval: float,
+        switches: Sequence[str | tuple[str, float]],
+        events: Sequence[Mapping[str, Any] | ScriptEvent] | None,
+    ) -> list[ScriptEvent]:
+        if events is not None:
+            if n_agents is not None or arrival is not None:
+                raise ValueError(
+                    "events given together with n_agents or arrival: "
+                    "a scenario's events already say who arrives when"
+                )
+            script = parse_events(events)
+        else:
+            n = 11 if n_agents is None else n_agents
+            check_number(n, "n_agents", minimum=1, integer=True)
+            script = generated_arrivals(int(n), arrival or "random", interval)
+        if isinstance(switches, str):
+            switches = [switches]
+        for i, spec in enumerate(switches):
+            target, t = parse_switch(spec, f"switches[{i}]")
+            script.append(ScriptEvent(float(t), switch=target))
+        return sorted(script, key=lambda e: e.t)
+
+    # --- the scripted environment ---------------------------------------------------------
+    def _run_script(self) -> None:
+        """Bring in the free agents and the switch orders due now."""
+        while self._script and self._script[0].t <= self.time:
+            event = self._script.popleft()
+            self._last_script_time = self.time
+            if event.arrive is not None:
+                self._arrive(event.arrive)
+            else:
+                self._pending_orders.append(event.switch)
+        self._deliver_orders()
+
+    def _arrive(self, selector: Selector) -> None:
+        """A free agent appears next to a member and discovers it (row b)."""
+        member = self.resolve(selector)
+        angle = float(self.rng.uniform(0.0, 2.0 * math.pi))
+        spot = member.position + SPAWN_DISTANCE * self.spacing * np.array(
+            [math.cos(angle), math.sin(angle)]
+        )
+        agent = FormationAgent(self, spot)
+        agent.join_index = self._arrivals_made
+        agent.arrival_time = self.time
+        self._arrivals_made += 1
+        cause = ("join", agent.join_index)
+        self.controller.fire(agent, Message(Signal.DISCOVERED, member, agent, cause))
+
+    def resolve(self, selector: Selector) -> FormationAgent:
+        """The member a selector names, as the formation stands now."""
+        if selector.name == "random":
+            return self.members[int(self.rng.integers(len(self.members)))]
+        if selector.name == "leader":
+            return self.leader_agent
+        if selector.name == "side":
+            return self._walk(selector.side, selector.index)
+        return self._walk("left" if selector.name == "left_end" else "right", len(self.members))
+
+    def _walk(self, side: str, steps: int) -> FormationAgent:
+        current = self.leader_agent
+        for _ in range(min(steps, len(self.members))):
+            nxt = current.neighbour(side)
+            if nxt is None or nxt.SF is Status.FREE:
+                break
+            current = nxt
+        return current
+
+    def _deliver_orders(self) -> None:
+        """Hand pending switch orders to the leader once there is one (not mid hand-over)."""
+        leader = self.leader_agent
+        if self._pending_orders and leader.is_leader:
+            leader.orders.extend(self._pending_orders)
+            self._pending_orders.clear()
+            self.controller.run_internal(leader)
+
+    # --- the account the rules keep (called by actions) -----------------------------------
+    def record_join(self, agent: FormationAgent, answer: Message) -> None:
+        """A newcomer has taken its place."""
+        self.joins[agent.join_index] = {
+            "time": self.time,
+            "arrival_time": agent.arrival_time,
+            "size_before": len(self.members),
+            "met_role": MET_ROLE[answer.signal],
+            "side": "left" if answer.signal is Signal.ANSWER_D else "right",
+            "balanced": False,
+        }
+        self.members.append(agent)
+
+    def record_balance(self, leader: FormationAgent) -> tuple[str, int]:
+        """The leader starts a balance maneuver and hands its role on."""
+        record = self.joins.get(leader.last_counted_join)
+        if record is not None:
+            record["balanced"] = True
+        leader.last_counted_join = -1
+        self.balance_maneuvers += 1
+        self.leader_reassignments += 1
+        return ("balance", self.balance_maneuvers - 1)
+
+    def note_new_leader(self, agent: FormationAgent) -> None:
+        """An agent has taken the leader role."""
+        self.leader_agent = agent
+
+    def record_switch_order(self, leader: FormationAgent, target: Formation) -> tuple[str, int]:
+        """The leader takes a switch order and starts holding."""
+        self.switch_orders += 1
+        return ("switch", self.switch_orders - 1)
+
+    def record_switch_start(self, leader: FormationAgent) -> None:
+        """The leader sends the switch wave."""
+        self.switches += 1
+
+    def note_motion(self, end: float) -> None:
+        """An action under way ends at this time."""
+        self._motion_end = max(self._motion_end, end)
+
+    # --- frame ----------------------------------------------------------------------------
+    def frame_origin(self) -> np.ndarray:
+        """The formation frame's origin now: it travels along the heading at fv."""
+        hx, hy = self.heading
+        return self._origin + self.formation_velocity * self.time * np.array([hx, hy])
+
+    def frame_offset_of_world(self, point: np.ndarray) -> tuple[float, float]:
+        """A world point as a frame offset in units of d."""
+        rel = (np.asarray(point, dtype=float) - self.frame_origin()) / self.spacing
+        rx, ry = right_vector(self.heading)
+        hx, hy = self.heading
+        return (float(rel[0] * rx + rel[1] * ry), float(rel[0] * hx + rel[1] * hy))
+
+    # --- running --------------------------------------------------------------------------
+    def step(self) -> None:
+        """The data-collection tick; stops the model once the formation is at rest."""
+        self.datacollector.collect(self)
+        if self.quiescent():
+            self.running = False
+            self.time_to_rest = max(
+                self.network.last_delivery, self._last_script_time, self._motion_end
+            )
+
+    def quiescent(self) -> bool:
+        """No message in flight, no scripted event left, no order waiting, no action under way."""
+        return (
+            self.network.idle
+            and not self._script
+            and not self._pending_orders
+            and self.time >= self._motion_end
+        )
+
+    def stalled_agents(self) -> list[FormationAgent]:
+        """Agents still keeping mail or waiting on something (none once at rest)."""
+        return [
+            a
+            for a in self.agents
+            if a.deferred
+            or a.held
+            or a.switching
+            or a.orders
+            or a.busy_with is not None
+            or a.pending_side is not None
+            or a.SF is Status.FREE
+        ]
+
+    def at_rest(self) -> bool:
+        """Quiescent and no agent waiting on anything."""
+        return self.quiescent() and not self.stalled_agents()
+
+    def default_max_time(self) -> float:
+        """A generous horizon: the last scripted event plus many formation-wide waves."""
+        last = self._script[-1].t if self._script else self.time
+        n = self.n_arrivals + 1
+        return last + 200.0 * self.latency * (n + 10) + self._motion_end
+
+    def run_to_rest(self, max_time: float | None = None) -> dict[str, Any]:
+        """Run until the formation is at rest (or max_time) and return the snapshot."""
+        horizon = self.default_max_time() if max_time is None else max_time
+        check_number(horizon, "max_time")
+        while self.running and self.time < horizon:
+            self.step()
+        if not self.running and not self.at_rest():
+            stuck = [a.unique_id for a in self.stalled_agents()]
+            raise ProtocolError(f"the formation stalled with agents {stuck} still waiting")
+        return self.snapshot()
+
+    # --- results ---------------------------------------------------------------------------
+    def sync_positions(self) -> None:
+        """Write every agent's current world position into the continuous space."""
+        for agent in self.agents:
+            agent.sync_position()
+
+    def snapshot(self) -> dict[str, Any]:
+        """A JSON-ready record of who sits where, who leads, and what it cost."""
+        self.sync_positions()
+        agents = sorted(self.agents, key=lambda a: a.unique_id)
+        leader = self.leader_agent
+        snap: dict[str, Any] = {
+            "schema": SNAPSHOT_SCHEMA,
+            "time": self.time,
+            "at_rest": self.at_rest(),
+            "formation": str(leader.F),
+            "spacing": self.spacing,
+            "heading": [self.heading[0], self.heading[1]],
+            "agents": [
+                {
+                    "id": a.unique_id,
+                    "role": str(a.public_role),
+                    "left": None if a.left_n is None else a.left_n.unique_id,
+                    "right": None if a.right_n is None else a.right_n.unique_id,
+                    "pos": [float(a.position[0]), float(a.position[1])],
+                }
+                for a in agents
+            ],
+        }
+        errors = [e for e in slot_errors(snap).values()]
+        known = [e for e in errors if e is not None]
+        complete = len(known) == len(errors) and known
+        by_cause = self.network.by_cause
+        joins = [{**self.joins[k], "messages": by_cause[("join", k)]} for k in sorted(self.joins)]
+        snap["metrics"] = {
+            "joins": len(joins),
+            "joins_left": sum(1 for j in joins if j["side"] == "left"),
+            "joins_right": sum(1 for j in joins if j["side"] == "right"),
+            "balance_maneuvers": self.balance_maneuvers,
+            "leader_reassignments": self.leader_reassignments,
+            "switches": self.switches,
+            "messages_total": self.network.total,
+            "messages_by_signal": dict(sorted(self.network.by_signal.items())),
+            "max_messages_per_agent": max(self.network.received.values(), default=0),
+            "time_to_rest": self.time_to_rest,
+            "shape_error_max": max(known) if complete else None,
+            "shape_error_mean": sum(known) / len(known) if complete else None,
+        }
+        snap["joins"] = joins
+        return snap

@@ -1,0 +1,108 @@
+"""Message delivery: latency, FIFO links, one Mesa event per delivery instant, message tallies."""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+from collections import Counter
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+from model.messages import Message
+from model.state import NOT_MESSAGES
+
+if TYPE_CHECKING:
+    from mesa import Model
+    from mesa.time import Event
+
+LATENCY_MODELS = ("constant", "uniform", "exponential")
+
+
+def make_latency_sampler(model: Model, latency: float, latency_model: str) -> Callable[[], float]:
+    """A function drawing one message latency from the model's seeded rng."""
+    if latency_model == "constant":
+        return lambda: latency
+    if latency_model == "uniform":
+        return lambda: latency * (0.5 + model.rng.random())
+    if latency_model == "exponential":
+        floor = latency * 1e-3
+        return lambda: max(floor, float(model.rng.exponential(latency)))
+    raise ValueError(
+        f"latency_model {latency_model!r}: expected one of {', '.join(LATENCY_MODELS)}"
+    )
+
+
+class Network:
+    """Delivers messages after a latency, first-in first-out on every directed link.
+
+    Messages wait in a heap of their own; Mesa's clock drives delivery through one scheduled
+    event per distinct delivery time, so the model's time is Mesa's time.
+    """
+
+    def __init__(
+        self,
+        model: Model,
+        latency: Callable[[], float],
+        deliver: Callable[[Message], None],
+        after_batch: Callable[[], None],
+    ) -> None:
+        self._model = model
+        self._latency = latency
+        self._deliver = deliver
+        self._after_batch = after_batch
+        self._queue: list[tuple[float, int, Message]] = []
+        self._seq = itertools.count()
+        self._link_clock: dict[tuple[int, int], float] = {}
+        self._event: Event | None = None
+        self._event_time = math.inf
+        self.total = 0
+        self.by_signal: Counter[str] = Counter()
+        self.by_cause: Counter[tuple[str, int]] = Counter()
+        self.received: Counter[int] = Counter()
+        self.last_delivery = 0.0
+        self.trace: list[dict] | None = None
+
+    @property
+    def idle(self) -> bool:
+        """True when no message is in flight."""
+        return not self._queue
+
+    def send(self, message: Message) -> None:
+        """Put a message in flight and count it."""
+        now = self._model.time
+        message.sent_at = now
+        link = (id(message.sender), id(message.receiver))
+        due = max(now + self._latency(), self._link_clock.get(link, now))
+        self._link_clock[link] = due
+        heapq.heappush(self._queue, (due, next(self._seq), message))
+        if message.signal not in NOT_MESSAGES:
+            self.total += 1
+            self.by_signal[str(message.signal)] += 1
+            self.by_cause[message.cause] += 1
+            self.received[message.receiver.unique_id] += 1
+        if self.trace is not None:
+            self.trace.append({**message.describe(), "due": due})
+        if due < self._event_time:
+            if self._event is not None:
+                self._event.cancel()
+            self._event = self._model.schedule_event(self._deliver_due, at=due)
+            self._event_time = due
+
+    def _deliver_due(self) -> None:
+        """Deliver every message due now, in order, then schedule the next delivery."""
+        self._event = None
+        self._event_time = math.inf
+        now = self._model.time
+        queue = self._queue
+        while queue and queue[0][0] <= now:
+            _, _, message = heapq.heappop(queue)
+            self.last_delivery = now
+            self._deliver(message)
+        if queue and self._event is None:
+            due = queue[0][0]
+            self._event = self._model.schedule_event(self._deliver_due, at=due)
+            self._event_time = due
+        if len(self._link_clock) > 4096:
+            self._link_clock = {k: v for k, v in self._link_clock.items() if v > now}
+        self._after_batch()

@@ -1,0 +1,216 @@
+"""Scenarios: the JSON file format, arrival policies and switch scripts, validated up front."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from model.state import Formation
+
+FORMATIONS = tuple(f.value for f in Formation)
+ARRIVAL_POLICIES = ("random", "leader", "left_end", "right_end", "alternate_ends")
+NAMED_MEMBERS = ("leader", "left_end", "right_end", "random")
+SIDES = ("left", "right")
+SCENARIO_KEYS = (
+    "description",
+    "events",
+    "formation",
+    "formation_velocity",
+    "heading",
+    "latency",
+    "latency_model",
+    "spacing",
+    "timed_moves",
+)
+
+
+@dataclass(frozen=True)
+class Selector:
+    """Which member a free agent meets: a named member, or the k-th follower on one side."""
+
+    name: str  # leader, left_end, right_end, random, or "side"
+    side: str = ""
+    index: int = 0
+
+    def to_json(self) -> str | dict[str, Any]:
+        """The selector as it is written in a scenario file."""
+        if self.name == "side":
+            return {"side": self.side, "index": self.index}
+        return self.name
+
+
+@dataclass(frozen=True)
+class ScriptEvent:
+    """One scripted event: at time t a free agent arrives, or the leader is told to switch."""
+
+    t: float
+    arrive: Selector | None = None
+    switch: Formation | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """The event as it is written in a scenario file."""
+        if self.arrive is not None:
+            return {"t": self.t, "arrive": self.arrive.to_json()}
+        return {"t": self.t, "switch": str(self.switch)}
+
+
+def parse_formation(value: Any, where: str = "formation") -> Formation:
+    """A formation name, or ValueError naming the allowed ones."""
+    if isinstance(value, Formation):
+        return value
+    if not isinstance(value, str) or value not in FORMATIONS:
+        raise ValueError(f"{where} {value!r}: expected one of {', '.join(FORMATIONS)}")
+    return Formation(value)
+
+
+def check_number(
+    value: Any, where: str, *, minimum: float = 0.0, strict: bool = False, integer: bool = False
+) -> float:
+    """A finite number at or above (strict: above) a minimum, or ValueError saying so."""
+    kind = "an integer" if integer else "a number"
+    bound = f"> {minimum:g}" if strict else f">= {minimum:g}"
+    ok = isinstance(value, int | float) and not isinstance(value, bool)
+    if ok and integer:
+        ok = float(value).is_integer()
+    if ok:
+        ok = math.isfinite(value) and (value > minimum if strict else value >= minimum)
+    if not ok:
+        raise ValueError(f"{where} {value!r}: expected {kind} {bound}")
+    return value
+
+
+def parse_selector(value: Any, where: str) -> Selector:
+    """A member selector from a scenario event."""
+    if isinstance(value, Selector):
+        return value
+    if isinstance(value, str):
+        if value not in NAMED_MEMBERS:
+            raise ValueError(
+                f"{where} {value!r}: expected one of {', '.join(NAMED_MEMBERS)} "
+                'or {"side": "left"|"right", "index": k}'
+            )
+        return Selector(value)
+    if isinstance(value, Mapping):
+        unknown = sorted(set(value) - {"side", "index"})
+        if unknown:
+            raise ValueError(f"{where}: unknown key {unknown[0]!r}; allowed: side, index")
+        side = value.get("side")
+        if side not in SIDES:
+            raise ValueError(f"{where}.side {side!r}: expected one of {', '.join(SIDES)}")
+        index = check_number(value.get("index"), f"{where}.index", integer=True)
+        return Selector("side", side, int(index))
+    raise ValueError(
+        f"{where} {value!r}: expected one of {', '.join(NAMED_MEMBERS)} "
+        'or {"side": "left"|"right", "index": k}'
+    )
+
+
+def parse_switch(spec: Any, where: str = "switch") -> tuple[Formation, float]:
+    """A switch order 'FORMATION@T' (or a (formation, t) pair)."""
+    if isinstance(spec, str):
+        name, sep, time = spec.partition("@")
+        if not sep:
+            raise ValueError(f"{where} {spec!r}: expected FORMATION@TIME, e.g. line@60")
+        try:
+            t = float(time)
+        except ValueError:
+            raise ValueError(f"{where} {spec!r}: time {time!r} is not a number") from None
+    elif isinstance(spec, Sequence) and len(spec) == 2:
+        name, t = spec
+    else:
+        raise ValueError(f"{where} {spec!r}: expected FORMATION@TIME, e.g. line@60")
+    return parse_formation(name, f"{where} formation"), check_number(t, f"{where} time")
+
+
+def parse_events(events: Any, where: str = "events") -> list[ScriptEvent]:
+    """Scenario events, validated and sorted by time (stable for equal times)."""
+    if isinstance(events, ScriptEvent):
+        events = [events]
+    if not isinstance(events, Sequence) or isinstance(events, str):
+        raise ValueError(f"{where}: expected a list of events")
+    parsed = []
+    for i, event in enumerate(events):
+        here = f"{where}[{i}]"
+        if isinstance(event, ScriptEvent):
+            parsed.append(event)
+            continue
+        if not isinstance(event, Mapping):
+            raise ValueError(f"{here} {event!r}: expected an object with t and arrive or switch")
+        unknown = sorted(set(event) - {"t", "arrive", "switch"})
+        if unknown:
+            raise ValueError(f"{here}: unknown key {unknown[0]!r}; allowed: t, arrive, switch")
+        if ("arrive" in event) == ("switch" in event):
+            raise ValueError(f"{here}: expected exactly one of 'arrive' or 'switch'")
+        t = check_number(event.get("t"), f"{here}.t")
+        if "arrive" in event:
+            parsed.append(ScriptEvent(float(t), arrive=parse_selector(event["arrive"], here)))
+        else:
+            target = parse_formation(event["switch"], f"{here}.switch")
+            parsed.append(ScriptEvent(float(t), switch=target))
+    return sorted(parsed, key=lambda e: e.t)
+
+
+def check_switch_sequence(initial: Formation, events: Iterable[ScriptEvent]) -> None:
+    """ValueError for a switch to the shape the formation already has at that point."""
+    current = initial
+    for event in events:
+        if event.switch is None:
+            continue
+        if event.switch is current:
+            others = ", ".join(f for f in FORMATIONS if f != current)
+            raise ValueError(
+                f"switch at t={event.t:g} to {str(current)!r}: the formation is already "
+                f"{str(current)!r} then; allowed: {others}"
+            )
+        current = event.switch
+
+
+def generated_arrivals(n_agents: int, policy: str, interval: float) -> list[ScriptEvent]:
+    """The arrivals of n_agents - 1 free agents, one every interval, met by the policy."""
+    if policy not in ARRIVAL_POLICIES:
+        raise ValueError(f"arrival {policy!r}: expected one of {', '.join(ARRIVAL_POLICIES)}")
+    events = []
+    for k in range(1, n_agents):
+        name = policy
+        if policy == "alternate_ends":
+            name = "right_end" if k % 2 else "left_end"
+        events.append(ScriptEvent(k * interval, arrive=Selector(name)))
+    return events
+
+
+def read_scenario(source: Mapping[str, Any] | str | Path) -> dict[str, Any]:
+    """A scenario as FormationModel keywords, from a dict or a JSON file."""
+    where = "scenario"
+    if isinstance(source, str | Path):
+        path = Path(source)
+        where = f"scenario {str(path)!r}"
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ValueError(f"{where}: cannot read ({exc.strerror})") from None
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ValueError(
+                f"{where}: not valid JSON (line {exc.lineno} column {exc.colno}: {exc.msg})"
+            ) from None
+    else:
+        data = source
+    if not isinstance(data, Mapping):
+        raise ValueError(f"{where}: expected a JSON object with formation and events")
+    unknown = sorted(set(data) - set(SCENARIO_KEYS))
+    if unknown:
+        raise ValueError(
+            f"{where}: unknown key {unknown[0]!r}; allowed: {', '.join(SCENARIO_KEYS)}"
+        )
+    if "events" not in data:
+        raise ValueError(f"{where}: missing key 'events' (a list of arrive/switch events)")
+    kwargs = {k: v for k, v in data.items() if k != "description"}
+    kwargs["events"] = parse_events(data["events"], f"{where} events")
+    if "heading" in kwargs and isinstance(kwargs["heading"], list):
+        kwargs["heading"] = tuple(kwargs["heading"])
+    return kwargs
