@@ -245,6 +245,11 @@ def act_joined(ctx: Context) -> None:
     ctx.model.record_join(ctx.agent, ctx.msg)
 
 
+def act_first(ctx: Context) -> None:
+    """Mark the newcomer's own waves: their first receiver is the member it met."""
+    ctx.out.first = True
+
+
 def act_defer(ctx: Context) -> None:
     """Keep the message until the agent can act on it."""
     ctx.agent.deferred.append(ctx.msg)
@@ -455,6 +460,7 @@ ACTIONS: dict[str, Callable[[Context], None]] = {
     "ADOPT": act_adopt,
     "JOINED": act_joined,
     "DEFER": act_defer,
+    "FIRST": act_first,
     "COUNT": act_count,
     "JUMPED": act_jumped,
     "HANDOVER": act_handover,
@@ -499,6 +505,7 @@ PREDICATES: dict[str, Predicate] = {
     "sender_is_left": lambda agent, msg: msg.sender is agent.left_n,
     "sender_is_right": lambda agent, msg: msg.sender is agent.right_n,
     "counted": lambda agent, msg: msg.payload.counted,
+    "first": lambda agent, msg: msg.payload.first,
     "sender_side_crossed": lambda agent, msg: agent.side_of(msg.sender) in agent.crossed,
     "target_wedge": _target(Formation.WEDGE),
     "target_line": _target(Formation.LINE),

@@ -73,18 +73,19 @@ class Controller:
         ctx = Context(self.model, agent, msg, msg.payload.copy(), msg.cause)
         for name in rule.actions:
             ACTIONS[name](ctx)
+        self.fired[rule.label] += 1
         if ctx.deferred:
             return False
         for name, value in rule.updates.items():
             setattr(agent, name, value)
-        self.fired[rule.label] += 1
         for signal, dest in rule.outputs:
             self._emit(ctx, signal, dest)
         return True
 
     def run_internal(self, agent: FormationAgent) -> None:
         """Fire the leader's internal rows (input signal None) until none applies."""
-        for _ in range(MAX_INTERNAL_FIRINGS):
+        # Each order takes at most three firings (hold, start, balance) before the next.
+        for _ in range(MAX_INTERNAL_FIRINGS + 3 * len(agent.orders)):
             if not agent.is_leader:
                 return
             msg = Message(Signal.NONE, None, agent, INTERNAL_CAUSE, Payload())

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from model.state import Formation, Signal
@@ -32,10 +32,25 @@ class Payload:
     imbalance: int = 0  # balance: the left-minus-right count handed to the new leader
     orders: tuple[Formation, ...] = ()  # balance: switch orders handed to the new leader
     formation: Formation | None = None  # answer: the formation being performed (F)
+    first: bool = False  # a newcomer's own wave on its first hop (never copied on)
 
     def copy(self) -> Payload:
         """A shallow copy to grow and send on."""
-        return replace(self)
+        return Payload(
+            self.a,
+            self.b,
+            self.c,
+            self.i_left,
+            self.i_right,
+            self.counted,
+            self.side,
+            self.ln,
+            self.rn,
+            self.address,
+            self.offset,
+            self.imbalance,
+            self.formation,
+        )
 
 
 @dataclass(slots=True)

@@ -96,6 +96,9 @@ class FormationModel(Model):
         self.heading = unit_heading(heading)
         script = self._script_from(n_agents, arrival, arrival_interval, switches, events)
         check_switch_sequence(self.formation, script)
+        self._planned_formation = next(
+            (e.switch for e in reversed(script) if e.switch is not None), self.formation
+        )
 
         super().__init__(rng=rng)
         self.spacing = float(spacing)
@@ -104,8 +107,12 @@ class FormationModel(Model):
         self.timed_moves = bool(timed_moves)
         self.n_arrivals = sum(1 for e in script if e.arrive is not None)
         bound = 1e6 * self.spacing
+        # Mesa 3.5.1 grows the space by round(0.2 n) rows, which is 0 below 3 agents: start
+        # with room for at least 8 so that agents added later always fit.
         self.space = ContinuousSpace(
-            [[-bound, bound], [-bound, bound]], random=self.random, n_agents=self.n_arrivals + 1
+            [[-bound, bound], [-bound, bound]],
+            random=self.random,
+            n_agents=max(self.n_arrivals + 1, 8),
         )
         self.controller = Controller(self)
         self.network = Network(
@@ -122,12 +129,15 @@ class FormationModel(Model):
         self.joins: dict[int, dict[str, Any]] = {}
         self.members: list[FormationAgent] = []
         self.balance_maneuvers = 0
+        self.joins_left = 0
+        self.joins_right = 0
         self.leader_reassignments = 0
         self.switch_orders = 0
         self.switches = 0
         self._pending_orders: list[Formation] = []
         self._arrivals_made = 0
         self.time_to_rest: float | None = None
+        self._last_observed: tuple = ()
 
         leader = FormationAgent(self, self._origin.copy())
         leader.SF = Status.IN_FORMATION
@@ -146,6 +156,9 @@ class FormationModel(Model):
                 "balance_maneuvers": "balance_maneuvers",
                 "leader_reassignments": "leader_reassignments",
                 "switches": "switches",
+                "joins_left": "joins_left",
+                "joins_right": "joins_right",
+                "time_to_rest": "time_to_rest",
             }
         )
         self.running = True
@@ -231,6 +244,16 @@ class FormationModel(Model):
             current = nxt
         return current
 
+    def order_switch(self, formation: str) -> None:
+        """Tell the leader now to switch to another formation (runs on at the next step)."""
+        target = parse_formation(formation)
+        if target is self._planned_formation:
+            check_switch_sequence(self._planned_formation, [ScriptEvent(self.time, switch=target)])
+        self._planned_formation = target
+        self._pending_orders.append(target)
+        self._deliver_orders()
+        self.running = True
+
     def _deliver_orders(self) -> None:
         """Hand pending switch orders to the leader once there is one (not mid hand-over)."""
         leader = self.leader_agent
@@ -251,6 +274,10 @@ class FormationModel(Model):
             "balanced": False,
         }
         self.members.append(agent)
+        if answer.signal is Signal.ANSWER_D:
+            self.joins_left += 1
+        else:
+            self.joins_right += 1
 
     def record_balance(self, leader: FormationAgent) -> tuple[str, int]:
         """The leader starts a balance maneuver and hands its role on."""
@@ -293,14 +320,27 @@ class FormationModel(Model):
         return (float(rel[0] * rx + rel[1] * ry), float(rel[0] * hx + rel[1] * hy))
 
     # --- running --------------------------------------------------------------------------
+    def _observed(self) -> tuple:
+        return (
+            len(self.members),
+            self.balance_maneuvers,
+            self.switches,
+            self.running,
+        )
+
     def step(self) -> None:
-        """The data-collection tick; stops the model once the formation is at rest."""
-        self.datacollector.collect(self)
+        """The data-collection tick (a row only when something changed); stops at rest."""
+        observed = self._observed()
+        if observed != self._last_observed:
+            self.datacollector.collect(self)
+            self._last_observed = observed
         if self.quiescent():
             self.running = False
             self.time_to_rest = max(
                 self.network.last_delivery, self._last_script_time, self._motion_end
             )
+            self.datacollector.collect(self)
+            self._last_observed = self._observed()
 
     def quiescent(self) -> bool:
         """No message in flight, no scripted event left, no order waiting, no action under way."""

@@ -48,6 +48,8 @@ WANT="$(cat "$ROOT/requirements.lock" "$ROOT/pyproject.toml" | sha256sum | cut -
 if [ "$(cat "$STAMP" 2>/dev/null)" != "$WANT" ]; then
     echo "bootstrap: installing pinned dependencies into .venv" >&2
     "$PY" -m pip install --quiet --disable-pip-version-check -r "$ROOT/requirements.lock"
+    # Put the project on the venv's path (what an editable install does, without setuptools).
+    "$PY" -c 'import sys, sysconfig, pathlib; pathlib.Path(sysconfig.get_paths()["purelib"], "formation_swarm.pth").write_text(sys.argv[1] + "\n")' "$ROOT"
     echo "$WANT" > "$STAMP"
 fi
 export PY

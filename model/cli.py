@@ -1,0 +1,184 @@
+"""Command line: ``python -m model run ...`` and ``python -m model demo``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+from model import invariants
+from model.controller import ProtocolError
+from model.model import FormationModel
+from model.scenario import ARRIVAL_POLICIES, FORMATIONS
+from model.state import Formation
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line and exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print 'PROG: error: MESSAGE' and exit 2."""
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> OneLineParser:
+    """The parser for every subcommand."""
+    parser = OneLineParser(prog="python -m model", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run one scenario to rest and report it")
+    run.add_argument("--scenario", type=Path, help="a JSON scenario file")
+    run.add_argument("--agents", type=int, help="N, total agents with the initial leader")
+    run.add_argument("--formation", choices=FORMATIONS, help="initial formation (default wedge)")
+    run.add_argument("--arrival", choices=ARRIVAL_POLICIES, help="arrival policy")
+    run.add_argument("--arrival-interval", type=float, help="time between arrivals")
+    run.add_argument("--latency", type=float, help="message latency (default 1.0)")
+    run.add_argument(
+        "--latency-model", choices=("constant", "uniform", "exponential"), help="latency model"
+    )
+    run.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    run.add_argument(
+        "--switch", action="append", default=[], metavar="FORMATION@T", help="switch order"
+    )
+    run.add_argument("--max-time", type=float, help="give up at this time")
+    run.add_argument("--json", action="store_true", help="print exactly the snapshot as JSON")
+    run.add_argument("--png", type=Path, help="draw the formation at rest to this PNG file")
+
+    demo = sub.add_parser("demo", help="the thesis's 11-agent wedge, switched to a line and back")
+    demo.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
+    demo.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    return parser
+
+
+def model_from_args(args: argparse.Namespace) -> FormationModel:
+    """The model the run flags describe (ValueError for impossible combinations)."""
+    overrides: dict[str, Any] = {}
+    for flag, key in (("latency", "latency"), ("latency_model", "latency_model")):
+        if getattr(args, flag) is not None:
+            overrides[key] = getattr(args, flag)
+    if args.switch:
+        overrides["switches"] = list(args.switch)
+    if args.scenario is not None:
+        clash = [
+            f"--{f.replace('_', '-')}"
+            for f in ("agents", "arrival", "arrival_interval")
+            if getattr(args, f) is not None
+        ]
+        if clash:
+            raise ValueError(
+                f"{clash[0]} cannot be used with --scenario (its events say who arrives)"
+            )
+        if args.formation is not None:
+            overrides["formation"] = args.formation
+        return FormationModel.from_scenario(args.scenario, rng=args.seed, **overrides)
+    for flag, key in (
+        ("agents", "n_agents"),
+        ("formation", "formation"),
+        ("arrival", "arrival"),
+        ("arrival_interval", "arrival_interval"),
+    ):
+        if getattr(args, flag) is not None:
+            overrides[key] = getattr(args, flag)
+    return FormationModel(rng=args.seed, **overrides)
+
+
+def summary_lines(snapshot: dict[str, Any]) -> list[str]:
+    """A human summary of a snapshot."""
+    m = snapshot["metrics"]
+    members = [a for a in snapshot["agents"] if a["role"] != "free"]
+    leader = next((a["id"] for a in members if a["role"] == "leader"), None)
+    problems = invariants.violations(snapshot)
+    signals = ", ".join(f"{k} {v}" for k, v in m["messages_by_signal"].items())
+    err = m["shape_error_max"]
+    return [
+        f"formation   {snapshot['formation']} of {len(members)} agents, leader {leader}, "
+        f"{'at rest' if snapshot['at_rest'] else 'NOT at rest'} at t={m['time_to_rest']}",
+        f"joins       {m['joins']} ({m['joins_left']} left, {m['joins_right']} right)",
+        f"balances    {m['balance_maneuvers']} maneuvers, "
+        f"{m['leader_reassignments']} leader reassignments, {m['switches']} switches",
+        f"messages    {m['messages_total']} total, busiest agent {m['max_messages_per_agent']}",
+        f"by signal   {signals}",
+        f"shape error max {'n/a' if err is None else f'{err:.3g}'} d",
+        "invariants  " + ("all hold" if not problems else "; ".join(problems)),
+    ]
+
+
+def check_output_path(path: Path | None, flag: str) -> None:
+    """ValueError unless the file's folder exists, before any work is done."""
+    if path is not None and not path.parent.is_dir():
+        raise ValueError(f"{flag} {str(path)!r}: folder {str(path.parent)!r} does not exist")
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """Run one scenario to rest."""
+    check_output_path(args.png, "--png")
+    model = model_from_args(args)
+    snapshot = model.run_to_rest(max_time=args.max_time)
+    if args.json:
+        print(json.dumps(snapshot))
+    else:
+        print("\n".join(summary_lines(snapshot)))
+    if args.png is not None:
+        from model.draw import draw_panels
+
+        title = f"{snapshot['formation']}, N = {len(snapshot['agents'])}, t = {snapshot['time']:g}"
+        draw_panels([(title, snapshot)], args.png)
+    return 0 if snapshot["at_rest"] else 1
+
+
+def run_demo(out: Path, seed: int) -> dict[str, dict[str, Any]]:
+    """The thesis's 11 agents: assemble a wedge, switch to a line, then back to a wedge."""
+    model = FormationModel(
+        n_agents=11,
+        formation=Formation.WEDGE.value,
+        arrival="random",
+        arrival_interval=20.0,
+        rng=seed,
+    )
+    phases = {"wedge assembled": model.run_to_rest()}
+    model.order_switch("line")
+    phases["switched to line"] = model.run_to_rest()
+    model.order_switch("wedge")
+    phases["back to wedge"] = model.run_to_rest()
+    from model.draw import draw_panels
+
+    out.mkdir(parents=True, exist_ok=True)
+    draw_panels(
+        [(f"{name} (t = {snap['time']:g})", snap) for name, snap in phases.items()],
+        out / "demo.png",
+        suptitle=f"11 agents arriving at random members every 20 time units (seed {seed})",
+    )
+    (out / "snapshot.json").write_text(json.dumps(phases["back to wedge"], indent=1))
+    return phases
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """Run the demo and print what happened in each phase."""
+    phases = run_demo(args.out, args.seed)
+    for name, snap in phases.items():
+        print(f"== {name}")
+        print("\n".join("   " + line for line in summary_lines(snap)))
+    print(f"wrote {args.out / 'demo.png'} and {args.out / 'snapshot.json'}")
+    final = phases["back to wedge"]
+    return 0 if not invariants.violations(final) else 1
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; bad input is one line on stderr and exit 2."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "run":
+            return cmd_run(args)
+        return cmd_demo(args)
+    except ValueError as exc:
+        print(f"{parser.prog} {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except ProtocolError as exc:
+        print(
+            f"{parser.prog} {args.command}: protocol error (please report): {exc}", file=sys.stderr
+        )
+        return 3

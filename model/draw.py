@@ -1,0 +1,113 @@
+"""Drawing a snapshot: agents coloured by role, neighbour links, the heading."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+from matplotlib.axes import Axes
+from matplotlib.lines import Line2D
+
+#: One colour per role, used by every picture of the project (colour-blind safe).
+ROLE_COLOURS = {
+    "leader": "#000000",
+    "right_follower": "#0072B2",
+    "left_follower": "#E69F00",
+    "free": "#9E9E9E",
+}
+ROLE_LABELS = {
+    "leader": "leader",
+    "right_follower": "right follower",
+    "left_follower": "left follower",
+    "free": "free",
+}
+
+
+def draw_formation(ax: Axes, snapshot: dict[str, Any], title: str | None = None) -> None:
+    """Draw one snapshot on an axes, in world coordinates in units of the spacing d."""
+    d = snapshot["spacing"]
+    agents = {a["id"]: a for a in snapshot["agents"]}
+    for a in agents.values():
+        right = agents.get(a["right"]) if a["right"] is not None else None
+        if right is not None:
+            xs = [a["pos"][0] / d, right["pos"][0] / d]
+            ys = [a["pos"][1] / d, right["pos"][1] / d]
+            ax.plot(xs, ys, color="#555555", lw=1.2, zorder=1)
+    for role, colour in ROLE_COLOURS.items():
+        pts = [a["pos"] for a in agents.values() if a["role"] == role]
+        if pts:
+            ax.scatter(
+                [p[0] / d for p in pts],
+                [p[1] / d for p in pts],
+                s=110,
+                c=colour,
+                edgecolors="white" if role == "leader" else "black",
+                linewidths=0.8,
+                zorder=3,
+            )
+    leaders = [a for a in agents.values() if a["role"] == "leader"]
+    if leaders:
+        lx, ly = leaders[0]["pos"][0] / d, leaders[0]["pos"][1] / d
+        hx, hy = snapshot["heading"]
+        ax.annotate(
+            "",
+            xy=(lx + 1.5 * hx, ly + 1.5 * hy),
+            xytext=(lx, ly),
+            arrowprops={"arrowstyle": "-|>", "color": "#CC3311", "lw": 2},
+            zorder=4,
+        )
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.margins(0.15)
+    ax.set_xlabel("x (units of spacing d)")
+    ax.set_ylabel("y (units of spacing d)")
+    ax.grid(True, color="#EEEEEE", zorder=0)
+    if title:
+        ax.set_title(title, fontsize=10)
+
+
+def legend_handles() -> list[Line2D]:
+    """Legend entries for the role colours, the links and the heading."""
+    handles = [
+        Line2D(
+            [], [], marker="o", ls="", color=c, markeredgecolor="black", ms=9, label=ROLE_LABELS[r]
+        )
+        for r, c in ROLE_COLOURS.items()
+    ]
+    handles.append(Line2D([], [], color="#555555", lw=1.2, label="neighbour link"))
+    handles.append(Line2D([], [], color="#CC3311", lw=2, label="heading"))
+    return handles
+
+
+def save_figure(fig: plt.Figure, path: Path) -> None:
+    """Write a figure atomically: a temporary file renamed into place."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=130, bbox_inches="tight")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        plt.close(fig)
+
+
+def draw_panels(
+    snapshots: Sequence[tuple[str, dict[str, Any]]], path: Path, suptitle: str | None = None
+) -> None:
+    """Draw snapshots side by side with one legend and write the picture."""
+    fig, axes = plt.subplots(1, len(snapshots), figsize=(4.6 * len(snapshots), 4.8), squeeze=False)
+    for ax, (title, snap) in zip(axes[0], snapshots, strict=True):
+        draw_formation(ax, snap, title)
+    fig.legend(handles=legend_handles(), loc="lower center", ncol=6, frameon=False)
+    if suptitle:
+        fig.suptitle(suptitle)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    save_figure(fig, path)

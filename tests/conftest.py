@@ -1,0 +1,64 @@
+"""Shared helpers for the tests: build scenarios, run them, read slots."""
+
+from __future__ import annotations
+
+import random
+from typing import Any
+
+import pytest
+
+from model import FormationModel, invariants
+from model.shape import chain_positions, frame_offsets
+
+SELECTORS = ("leader", "left_end", "right_end", "random")
+FORMATIONS = ("wedge", "line", "column")
+
+
+def random_events(seed: int, max_events: int = 40) -> tuple[str, list[dict[str, Any]], str]:
+    """A random scenario: arrivals at any kind of member, switches, equal and spread times."""
+    r = random.Random(seed)
+    formation = r.choice(FORMATIONS)
+    events: list[dict[str, Any]] = []
+    t, current = 0.0, formation
+    for _ in range(r.randint(0, max_events)):
+        t += r.choice([0, 0, 0.3, 1, 2.5, 7, 30])
+        if r.random() < 0.1:
+            current = r.choice([f for f in FORMATIONS if f != current])
+            events.append({"t": t, "switch": current})
+        else:
+            side = {"side": r.choice(["left", "right"]), "index": r.randint(0, 8)}
+            events.append({"t": t, "arrive": r.choice([*SELECTORS, side])})
+    latency_model = r.choice(["constant", "uniform", "exponential"])
+    return formation, events, latency_model
+
+
+def run_valid(model: FormationModel) -> dict[str, Any]:
+    """Run to rest and fail with the violations if any invariant breaks."""
+    snapshot = model.run_to_rest()
+    problems = invariants.violations(snapshot)
+    assert not problems, problems
+    return snapshot
+
+
+def slots(snapshot: dict[str, Any]) -> dict[int, tuple[float, float]]:
+    """Each member's frame offset from the leader, rounded, keyed by id."""
+    return {i: (round(x, 9), round(y, 9)) for i, (x, y) in frame_offsets(snapshot).items()}
+
+
+def chain(snapshot: dict[str, Any]) -> dict[int, tuple[str, int]]:
+    """Each member's (side, index) from the leader."""
+    return chain_positions(snapshot)
+
+
+def member_at(snapshot: dict[str, Any], side: str, index: int) -> int:
+    """The id of the index-th member on a side (0: the leader)."""
+    for ident, place in chain(snapshot).items():
+        if place == (side, index) or (index == 0 and place[0] == "leader"):
+            return ident
+    raise AssertionError(f"no member at {side} {index}")
+
+
+@pytest.fixture
+def tmp_out(tmp_path):
+    """A fresh output folder."""
+    return tmp_path
