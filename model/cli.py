@@ -47,6 +47,9 @@ def build_parser() -> OneLineParser:
     run.add_argument("--json", action="store_true", help="print exactly the snapshot as JSON")
     run.add_argument("--png", type=Path, help="draw the formation at rest to this PNG file")
 
+    rules = sub.add_parser("rules", help="print the rule table as Markdown")
+    rules.add_argument("--update", type=Path, help="rewrite the table inside this Markdown file")
+
     demo = sub.add_parser("demo", help="the thesis's 11-agent wedge, switched to a line and back")
     demo.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
     demo.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
@@ -173,6 +176,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "run":
             return cmd_run(args)
+        if args.command == "rules":
+            from model.ruledoc import markdown_table, with_table
+
+            if args.update is None:
+                print(markdown_table())
+            else:
+                args.update.write_text(with_table(args.update.read_text(encoding="utf-8")))
+            return 0
         return cmd_demo(args)
     except ValueError as exc:
         print(f"{parser.prog} {args.command}: error: {exc}", file=sys.stderr)

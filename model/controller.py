@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 from model.actions import ACTIONS, PREDICATES, Context
 from model.messages import Message, Payload
-from model.rules import Rule, rows_for
+from model.rules import TABLE, Rule, rows_for
 from model.state import Signal
 
 if TYPE_CHECKING:
@@ -22,20 +22,25 @@ class ProtocolError(RuntimeError):
     """No row of the table fires for a message: a gap in the rules, never a user error."""
 
 
+def _compile(rule: Rule) -> tuple[tuple, tuple]:
+    when = tuple(
+        (name, wanted, isinstance(wanted, frozenset)) for name, wanted in rule.when.items()
+    )
+    conds = tuple((PREDICATES[c.lstrip("!")], c.startswith("!")) for c in rule.conds)
+    return when, conds
+
+
+_COMPILED: dict[int, tuple[tuple, tuple]] = {id(rule): _compile(rule) for rule in TABLE}
+
+
 def guard_holds(rule: Rule, agent: FormationAgent, msg: Message) -> bool:
     """True when the agent's state and the message satisfy the row's guard."""
-    for name, wanted in rule.when.items():
+    when, conds = _COMPILED[id(rule)]
+    for name, wanted, is_set in when:
         value = getattr(agent, name)
-        if isinstance(wanted, frozenset):
-            if value not in wanted:
-                return False
-        elif value is not wanted:
+        if (value not in wanted) if is_set else (value is not wanted):
             return False
-    for cond in rule.conds:
-        negate = cond.startswith("!")
-        if PREDICATES[cond.lstrip("!")](agent, msg) == negate:
-            return False
-    return True
+    return all(predicate(agent, msg) != negate for predicate, negate in conds)
 
 
 def select(agent: FormationAgent, msg: Message) -> Rule | None:
@@ -44,6 +49,11 @@ def select(agent: FormationAgent, msg: Message) -> Rule | None:
         if guard_holds(rule, agent, msg):
             return rule
     return None
+
+
+def _blocking(agent: FormationAgent) -> tuple:
+    """What the deferral rows look at: mail is retried only when it changes."""
+    return (agent.SF, agent.pending_side, agent.busy_with, agent.held)
 
 
 class Controller:
@@ -56,7 +66,8 @@ class Controller:
     def deliver(self, msg: Message) -> None:
         """A message reaches its receiver: fire its row, then any mail it was keeping."""
         agent = msg.receiver
-        if self.fire(agent, msg):
+        before = _blocking(agent)
+        if self.fire(agent, msg) and agent.deferred and _blocking(agent) != before:
             self._drain(agent)
         if agent.is_leader:
             self.run_internal(agent)
@@ -91,18 +102,20 @@ class Controller:
             msg = Message(Signal.NONE, None, agent, INTERNAL_CAUSE, Payload())
             if select(agent, msg) is None:
                 return
+            before = _blocking(agent)
             self.fire(agent, msg)
-            self._drain(agent)
+            if agent.deferred and _blocking(agent) != before:
+                self._drain(agent)
         raise ProtocolError(f"internal rows of agent {agent.unique_id} do not settle")
 
     def _drain(self, agent: FormationAgent) -> None:
-        """Retry kept mail in arrival order while it makes progress."""
+        """Retry kept mail in arrival order, again as long as that unblocks more."""
         while agent.deferred:
+            before = _blocking(agent)
             batch, agent.deferred = agent.deferred, []
-            progressed = False
             for msg in batch:
-                progressed = self.fire(agent, msg) or progressed
-            if not progressed:
+                self.fire(agent, msg)
+            if _blocking(agent) == before:
                 return
 
     def _emit(self, ctx: Context, signal: Signal, dest: str) -> None:

@@ -1,0 +1,156 @@
+"""The command line as a user runs it: ``python -m model run ...`` and ``python -m model demo``
+in a subprocess. Good input prints a report and writes what was asked; bad input exits 2 with
+one line on stderr, no traceback, and writes nothing."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from model import invariants
+
+ROOT = Path(__file__).resolve().parents[1]
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+#: The example scenario of the issue.
+EXAMPLE_SCENARIO = {
+    "formation": "wedge",
+    "spacing": 1.0,
+    "latency": 1.0,
+    "heading": [0, 1],
+    "events": [
+        {"t": 0, "arrive": "leader"},
+        {"t": 10, "arrive": {"side": "right", "index": 2}},
+        {"t": 10, "arrive": "left_end"},
+        {"t": 60, "switch": "line"},
+        {"t": 90, "arrive": "random"},
+    ],
+}
+
+
+def run_cli(*args: str | Path) -> subprocess.CompletedProcess[str]:
+    """Run ``python -m model ARGS`` from the repository root and capture its output."""
+    return subprocess.run(
+        [sys.executable, "-m", "model", *map(str, args)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+
+
+def files_under(folder: Path) -> set[Path]:
+    """Every file below a folder."""
+    return {p for p in folder.rglob("*") if p.is_file()}
+
+
+# --- good input --------------------------------------------------------------------------
+
+
+def test_run_json_prints_exactly_the_snapshot():
+    result = run_cli("run", "--agents", "7", "--json")
+    assert result.returncode == 0, result.stderr
+    snapshot = json.loads(result.stdout)  # fails on anything but one JSON document
+    assert isinstance(snapshot, dict)
+    assert result.stdout.strip().count("\n") == 0, "one JSON object on one line"
+    assert snapshot["schema"] == 1
+    assert len(snapshot["agents"]) == 7
+    assert snapshot["at_rest"] is True
+    assert invariants.violations(snapshot) == []
+
+
+def test_run_with_switch_reports_the_new_shape_and_valid_invariants():
+    result = run_cli("run", "--agents", "5", "--formation", "line", "--switch", "column@100")
+    assert result.returncode == 0, result.stderr
+    assert "column" in result.stdout.splitlines()[0]
+    assert "all hold" in result.stdout
+
+
+def test_run_scenario_file(tmp_path):
+    scenario = tmp_path / "example.json"
+    scenario.write_text(json.dumps(EXAMPLE_SCENARIO), encoding="utf-8")
+    result = run_cli("run", "--scenario", scenario, "--json")
+    assert result.returncode == 0, result.stderr
+    snapshot = json.loads(result.stdout)
+    assert snapshot["formation"] == "line"
+    assert len(snapshot["agents"]) == 5
+    assert invariants.violations(snapshot) == []
+
+
+def test_run_png_writes_a_png(tmp_path):
+    out = tmp_path / "formation.png"
+    result = run_cli("run", "--agents", "4", "--png", out)
+    assert result.returncode == 0, result.stderr
+    assert "invariants  all hold" in result.stdout
+    assert out.read_bytes().startswith(PNG_MAGIC)
+
+
+def test_demo_writes_picture_and_snapshot(tmp_path):
+    out = tmp_path / "demo"
+    result = run_cli("demo", "--out", out)
+    assert result.returncode == 0, result.stderr
+    assert "invariants  all hold" in result.stdout
+    assert (out / "demo.png").read_bytes().startswith(PNG_MAGIC)
+    snapshot = json.loads((out / "snapshot.json").read_text(encoding="utf-8"))
+    assert snapshot["formation"] == "wedge"
+    assert invariants.violations(snapshot) == []
+
+
+# --- bad input ---------------------------------------------------------------------------
+
+MALFORMED_JSON = '{"events": [\n  {"t": 0,, }\n]}'
+
+BAD_RUNS = [
+    pytest.param(["--formation", "blob"], "blob", id="unknown-formation"),
+    pytest.param(["--agents", "abc"], "abc", id="agents-not-a-number"),
+    pytest.param(["--agents", "-2"], "-2", id="agents-negative"),
+    pytest.param(["--latency", "0"], "latency", id="latency-zero"),
+    pytest.param(["--switch", "line@x"], "line@x", id="switch-time-not-a-number"),
+    pytest.param(["--scenario", "{bad}"], "bad.json", id="scenario-malformed-json"),
+    pytest.param(["--scenario", "{good}", "--agents", "3"], "--agents", id="scenario-and-agents"),
+]
+
+
+@pytest.mark.parametrize(("args", "named"), BAD_RUNS)
+def test_bad_run_input_exits_2_with_one_line_and_no_output(tmp_path, args, named):
+    (tmp_path / "bad.json").write_text(MALFORMED_JSON, encoding="utf-8")
+    (tmp_path / "good.json").write_text(json.dumps(EXAMPLE_SCENARIO), encoding="utf-8")
+    inputs = files_under(tmp_path)
+    out = tmp_path / "out.png"
+    args = [a.format(bad=tmp_path / "bad.json", good=tmp_path / "good.json") for a in args]
+    result = run_cli("run", *args, "--png", out)
+    assert result.returncode == 2, result.stderr
+    assert "Traceback" not in result.stderr
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].strip(), result.stderr
+    assert named in lines[0]
+    assert result.stdout == ""
+    assert files_under(tmp_path) == inputs, "no output file on bad input"
+
+
+def test_png_into_missing_folder_exits_2_before_running(tmp_path):
+    out = tmp_path / "no-such-folder" / "out.png"
+    result = run_cli("run", "--agents", "4", "--png", out)
+    assert result.returncode == 2, result.stderr
+    assert "Traceback" not in result.stderr
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and "no-such-folder" in lines[0], result.stderr
+    assert result.stdout == ""
+    assert files_under(tmp_path) == set()
+    assert not out.parent.exists()
+
+
+def test_demo_into_folder_under_a_file_exits_2_with_one_line(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder", encoding="utf-8")
+    result = run_cli("demo", "--out", blocker / "demo")
+    assert result.returncode == 2, result.stderr
+    assert "Traceback" not in result.stderr
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and "a-file" in lines[0], result.stderr
+    assert files_under(tmp_path) == {blocker}
