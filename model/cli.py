@@ -98,7 +98,8 @@ def summary_lines(snapshot: dict[str, Any]) -> list[str]:
     err = m["shape_error_max"]
     return [
         f"formation   {snapshot['formation']} of {len(members)} agents, leader {leader}, "
-        f"{'at rest' if snapshot['at_rest'] else 'NOT at rest'} at t={m['time_to_rest']}",
+        f"{'at rest' if snapshot['at_rest'] else 'NOT at rest'} at "
+        f"t={snapshot['time'] if m['time_to_rest'] is None else m['time_to_rest']:g}",
         f"joins       {m['joins']} ({m['joins_left']} left, {m['joins_right']} right)",
         f"balances    {m['balance_maneuvers']} maneuvers, "
         f"{m['leader_reassignments']} leader reassignments, {m['switches']} switches",
@@ -113,6 +114,17 @@ def check_output_path(path: Path | None, flag: str) -> None:
     """ValueError unless the file's folder exists, before any work is done."""
     if path is not None and not path.parent.is_dir():
         raise ValueError(f"{flag} {str(path)!r}: folder {str(path.parent)!r} does not exist")
+
+
+def check_output_folder(path: Path, flag: str) -> None:
+    """ValueError unless the folder exists or can be made under an existing folder."""
+    probe = path
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if not probe.is_dir():
+        raise ValueError(f"{flag} {str(path)!r}: {str(probe)!r} is a file, not a folder")
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -160,6 +172,7 @@ def run_demo(out: Path, seed: int) -> dict[str, dict[str, Any]]:
 
 def cmd_demo(args: argparse.Namespace) -> int:
     """Run the demo and print what happened in each phase."""
+    check_output_folder(args.out, "--out")
     phases = run_demo(args.out, args.seed)
     for name, snap in phases.items():
         print(f"== {name}")
@@ -187,6 +200,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return cmd_demo(args)
     except ValueError as exc:
         print(f"{parser.prog} {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"{parser.prog} {args.command}: error: cannot write: {exc}", file=sys.stderr)
         return 2
     except ProtocolError as exc:
         print(

@@ -16,8 +16,14 @@ from model.state import Formation
 
 def unit_heading(heading: Sequence[float]) -> tuple[float, float]:
     """The heading h as a unit vector; ValueError for a zero or malformed vector."""
-    if len(heading) != 2:
-        raise ValueError(f"heading {list(heading)!r}: expected two numbers [hx, hy]")
+    shown = list(heading) if isinstance(heading, list | tuple) else heading
+    if (
+        not isinstance(heading, Sequence)
+        or isinstance(heading, str)
+        or len(heading) != 2
+        or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in heading)
+    ):
+        raise ValueError(f"heading {shown!r}: expected two numbers [hx, hy]")
     hx, hy = (float(v) for v in heading)
     norm = math.hypot(hx, hy)
     if not math.isfinite(norm) or norm == 0.0:

@@ -94,6 +94,12 @@ class FormationModel(Model):
                 "timed moves need formation_velocity > 0"
             )
         self.heading = unit_heading(heading)
+        if not isinstance(timed_moves, bool):
+            raise ValueError(f"timed_moves {timed_moves!r}: expected true or false")
+        if not isinstance(trace, bool):
+            raise ValueError(f"trace {trace!r}: expected true or false")
+        if rng is not None and (isinstance(rng, bool) or not isinstance(rng, int)):
+            raise ValueError(f"rng {rng!r}: expected an integer seed or None")
         script = self._script_from(n_agents, arrival, arrival_interval, switches, events)
         check_switch_sequence(self.formation, script)
         self._planned_formation = next(

@@ -75,7 +75,7 @@ def check_number(
     bound = f"> {minimum:g}" if strict else f">= {minimum:g}"
     ok = isinstance(value, int | float) and not isinstance(value, bool)
     if ok and integer:
-        ok = float(value).is_integer()
+        ok = isinstance(value, int)
     if ok:
         ok = math.isfinite(value) and (value > minimum if strict else value >= minimum)
     if not ok:
@@ -192,6 +192,8 @@ def read_scenario(source: Mapping[str, Any] | str | Path) -> dict[str, Any]:
             text = path.read_text(encoding="utf-8")
         except OSError as exc:
             raise ValueError(f"{where}: cannot read ({exc.strerror})") from None
+        except UnicodeDecodeError as exc:
+            raise ValueError(f"{where}: not UTF-8 text (byte {exc.start})") from None
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
