@@ -27,7 +27,8 @@ def sequential(n: int, formation: str, policy: str) -> FormationModel:
         n_agents=n,
         formation=formation,
         arrival=policy,
-        arrival_interval=float(3 * n + 10),
+        arrival_interval=1.0,
+        sequential=True,
         rng=0,
     )
 

@@ -56,6 +56,8 @@ class FormationModel(Model):
         heading: the formation's heading, a 2-vector.
         switches: switch orders ``"FORMATION@T"`` given to the leader, e.g. ``["line@200"]``.
         events: explicit scenario events (see ``model.scenario``) instead of the generated ones.
+        sequential: each generated arrival waits until the formation is at rest, then
+            ``arrival_interval`` more: joins one at a time, as in the thesis, with no idle time.
         formation_velocity: fv, the formation's speed along its heading (0: it stays put).
         timed_moves: actions take distance / fv instead of completing at once (needs fv > 0).
         trace: keep a record of every message sent (``model.network.trace``).
@@ -74,6 +76,7 @@ class FormationModel(Model):
         heading: Sequence[float] = (0.0, 1.0),
         switches: Sequence[str | tuple[str, float]] = (),
         events: Sequence[Mapping[str, Any] | ScriptEvent] | None = None,
+        sequential: bool = False,
         formation_velocity: float = 0.0,
         timed_moves: bool = False,
         trace: bool = False,
@@ -102,6 +105,13 @@ class FormationModel(Model):
             raise ValueError(f"rng {rng!r}: expected an integer seed or None")
         script = self._script_from(n_agents, arrival, arrival_interval, switches, events)
         check_switch_sequence(self.formation, script)
+        if not isinstance(sequential, bool):
+            raise ValueError(f"sequential {sequential!r}: expected true or false")
+        if sequential and events is not None:
+            raise ValueError("sequential=True with events: scenario events give their own times")
+        waiting = [e.arrive for e in script if sequential and e.arrive is not None]
+        if sequential:
+            script = [e for e in script if e.arrive is None]
         self._planned_formation = next(
             (e.switch for e in reversed(script) if e.switch is not None), self.formation
         )
@@ -111,7 +121,10 @@ class FormationModel(Model):
         self.latency = float(latency)
         self.formation_velocity = float(formation_velocity)
         self.timed_moves = bool(timed_moves)
-        self.n_arrivals = sum(1 for e in script if e.arrive is not None)
+        self.n_arrivals = sum(1 for e in script if e.arrive is not None) + len(waiting)
+        self.arrival_interval = float(arrival_interval)
+        self._waiting_arrivals: deque[Selector] = deque(waiting)
+        self._next_arrival_due = False
         bound = 1e6 * self.spacing
         # Mesa 3.5.1 grows the space by round(0.2 n) rows, which is 0 below 3 agents: start
         # with room for at least 8 so that agents added later always fit.
@@ -125,7 +138,7 @@ class FormationModel(Model):
             self,
             make_latency_sampler(self, self.latency, latency_model),
             self.controller.deliver,
-            self._deliver_orders,
+            self._after_batch,
         )
         if trace:
             self.network.trace = []
@@ -155,6 +168,8 @@ class FormationModel(Model):
         self._script = deque(script)
         for t in sorted({e.t for e in script}):
             self.schedule_event(self._run_script, at=t)
+        if self._waiting_arrivals:
+            self.schedule_event(self._maybe_next_arrival, at=0.0)
         self.datacollector = DataCollector(
             model_reporters={
                 "members": lambda m: len(m.members),
@@ -212,10 +227,12 @@ class FormationModel(Model):
             event = self._script.popleft()
             self._last_script_time = self.time
             if event.arrive is not None:
+                self._next_arrival_due = False
                 self._arrive(event.arrive)
             else:
                 self._pending_orders.append(event.switch)
         self._deliver_orders()
+        self._maybe_next_arrival()
 
     def _arrive(self, selector: Selector) -> None:
         """A free agent appears next to a member and discovers it (row b)."""
@@ -249,6 +266,26 @@ class FormationModel(Model):
                 break
             current = nxt
         return current
+
+    def _after_batch(self) -> None:
+        self._deliver_orders()
+        self._maybe_next_arrival()
+
+    def _maybe_next_arrival(self) -> None:
+        """Sequential mode: once all is quiet, the next free agent comes after the interval."""
+        if (
+            self._waiting_arrivals
+            and not self._next_arrival_due
+            and self.network.idle
+            and not self._pending_orders
+            and self.time >= self._motion_end
+        ):
+            due = self.time + self.arrival_interval
+            event = ScriptEvent(due, arrive=self._waiting_arrivals.popleft())
+            index = next((i for i, e in enumerate(self._script) if e.t > due), len(self._script))
+            self._script.insert(index, event)
+            self._next_arrival_due = True
+            self.schedule_event(self._run_script, at=due)
 
     def order_switch(self, formation: str) -> None:
         """Tell the leader now to switch to another formation (runs on at the next step)."""
@@ -353,6 +390,7 @@ class FormationModel(Model):
         return (
             self.network.idle
             and not self._script
+            and not self._waiting_arrivals
             and not self._pending_orders
             and self.time >= self._motion_end
         )

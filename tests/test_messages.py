@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from collections import Counter
 
 import pytest
@@ -21,12 +22,13 @@ def by_cause(model: FormationModel) -> dict[tuple[str, int], Counter]:
 
 
 def sequential(n: int, formation: str, policy: str, seed: int = 0) -> FormationModel:
-    """Arrivals far enough apart that no two joins overlap."""
+    """Arrivals one at a time: each waits until the formation is at rest."""
     return FormationModel(
         n_agents=n,
         formation=formation,
         arrival=policy,
-        arrival_interval=float(3 * n + 10),
+        arrival_interval=1.0,
+        sequential=True,
         trace=True,
         rng=seed,
     )
@@ -104,3 +106,13 @@ def test_metrics_count_every_message_once():
     assert sum(snap["metrics"]["messages_by_signal"].values()) == len(trace)
     per_agent = Counter(m["to"] for m in trace)
     assert snap["metrics"]["max_messages_per_agent"] == max(per_agent.values())
+
+
+def test_sequential_arrivals_wait_for_rest_like_widely_spaced_ones():
+    quick = FormationModel(n_agents=20, arrival="leader", sequential=True, rng=4).run_to_rest()
+    spaced = FormationModel(n_agents=20, arrival="leader", arrival_interval=80.0, rng=4)
+    slow = spaced.run_to_rest()
+    assert quick["metrics"]["messages_by_signal"] == slow["metrics"]["messages_by_signal"]
+    assert quick["metrics"]["time_to_rest"] < slow["metrics"]["time_to_rest"]
+    gaps = [b["arrival_time"] - a["time"] for a, b in itertools.pairwise(quick["joins"])]
+    assert min(gaps) > 0, "no arrival before the previous join settled"

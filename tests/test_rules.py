@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
 from conftest import random_events
 
 from model import FormationModel
@@ -27,7 +28,7 @@ def test_every_firing_label_of_the_thesis_has_a_row():
 
 def test_the_thesis_text_lists_the_same_labels():
     if not THESIS.exists():
-        return  # the thesis copy lives beside the repository, not in it
+        pytest.skip("the thesis copy lives beside the repository (../shared), not in it")
     text = THESIS.read_text(encoding="utf-8")
     listed = set()
     for line in text.splitlines():
