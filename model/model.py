@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from collections import deque
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -415,16 +416,32 @@ class FormationModel(Model):
 
     def default_max_time(self) -> float:
         """A generous horizon: the last scripted event plus many formation-wide waves."""
-        last = self._script[-1].t if self._script else self.time
+        last = max(self._last_script_time, self._script[-1].t if self._script else 0.0)
         n = self.n_arrivals + 1
         return last + 200.0 * self.latency * (n + 10) + self._motion_end
 
-    def run_to_rest(self, max_time: float | None = None) -> dict[str, Any]:
-        """Run until the formation is at rest (or max_time) and return the snapshot."""
-        horizon = self.default_max_time() if max_time is None else max_time
-        check_number(horizon, "max_time")
-        while self.running and self.time < horizon:
+    def run_to_rest(
+        self, max_time: float | None = None, time_limit: float | None = None
+    ) -> dict[str, Any]:
+        """Run until the formation is at rest (or max_time) and return the snapshot.
+
+        Without max_time the horizon is generous and follows the arrivals and moves still to
+        come. ``time_limit`` (wall seconds) raises TimeoutError when passed.
+        """
+        if max_time is not None:
+            check_number(max_time, "max_time")
+        deadline = None
+        if time_limit is not None:
+            deadline = time.perf_counter() + check_number(time_limit, "time_limit", strict=True)
+        while self.running:
+            horizon = self.default_max_time() if max_time is None else max_time
+            if self.time >= horizon:
+                break
             self.step()
+            if deadline is not None and time.perf_counter() > deadline:
+                raise TimeoutError(
+                    f"time limit {time_limit:g} s reached at model time {self.time:g}"
+                )
         if not self.running and not self.at_rest():
             stuck = [a.unique_id for a in self.stalled_agents()]
             raise ProtocolError(f"the formation stalled with agents {stuck} still waiting")

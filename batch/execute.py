@@ -1,0 +1,85 @@
+"""Running one sweep run anywhere (this process, a worker process, a Dask worker)."""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+import traceback
+from typing import Any
+
+from batch.sweep import RunSpec
+from model import FormationModel, __version__, invariants
+from model.state import NOT_MESSAGES, Signal
+
+MESSAGE_COLUMNS = {
+    sig.value: "msg_" + re.sub(r"[^a-z0-9]+", "_", sig.value.lower()).strip("_")
+    for sig in Signal
+    if sig not in NOT_MESSAGES
+}
+METRIC_COLUMNS = (
+    "joins",
+    "joins_left",
+    "joins_right",
+    "balance_maneuvers",
+    "leader_reassignments",
+    "switches",
+    "messages_total",
+    "max_messages_per_agent",
+    "time_to_rest",
+    "shape_error_max",
+    "shape_error_mean",
+)
+
+
+def _param_columns(spec: RunSpec) -> dict[str, Any]:
+    out = {}
+    for key, value in spec.params:
+        if key == "switches":
+            out[key] = ",".join(value)
+        elif key == "heading":
+            out[key] = json.dumps(list(value))
+        else:
+            out[key] = value
+    return out
+
+
+def run_one(spec: RunSpec) -> dict[str, Any]:
+    """Run one spec to rest: its runs row and join rows, or its error row. Never raises."""
+    started = time.perf_counter()
+    try:
+        model = FormationModel(rng=spec.seed, **spec.kwargs)
+        snapshot = model.run_to_rest(max_time=spec.max_time, time_limit=spec.time_limit)
+        problems = invariants.violations(snapshot)
+    except Exception as exc:  # a run that raises is recorded, and the sweep goes on
+        return {
+            "key": spec.key,
+            "error": {
+                "run_key": spec.key,
+                "seed": spec.seed,
+                "params": json.dumps(dict(_param_columns(spec))),
+                "error": f"{type(exc).__name__}: {exc}".splitlines()[0],
+                "traceback": traceback.format_exc(),
+                "wall_time": time.perf_counter() - started,
+            },
+        }
+    metrics = snapshot["metrics"]
+    row: dict[str, Any] = {"run_key": spec.key, "seed": spec.seed, **_param_columns(spec)}
+    for name in METRIC_COLUMNS:
+        row[name] = metrics[name]
+    by_signal = metrics["messages_by_signal"]
+    for signal, column in MESSAGE_COLUMNS.items():
+        row[column] = by_signal.get(signal, 0)
+    row.update(
+        {
+            "members": sum(1 for a in snapshot["agents"] if a["role"] != "free"),
+            "final_formation": snapshot["formation"],
+            "end_time": snapshot["time"],
+            "at_rest": snapshot["at_rest"],
+            "violations": "; ".join(problems),
+            "wall_time": time.perf_counter() - started,
+            "version": __version__,
+        }
+    )
+    joins = [{"run_key": spec.key, "join": k, **j} for k, j in enumerate(snapshot["joins"])]
+    return {"key": spec.key, "run": row, "joins": joins}

@@ -1,0 +1,244 @@
+"""Sweeps declared as data: a TOML file whose lists expand into a grid and whose seeds replicate.
+
+```toml
+description = "what this sweep is for"
+seeds = 10                  # replications: seeds 0..9, or an explicit list [3, 7, 11]
+time_limit = 120.0          # optional: wall seconds per run before it counts as failed
+max_time = 1e7              # optional: model time after which a run stops unfinished
+
+[parameters]                # any FormationModel keyword but events, trace and rng
+n_agents = [8, 16, 32]      # a list expands: one value per run
+formation = "wedge"         # a scalar stays the same in every run
+switches = [[], ["line@200", "wedge@400"]]   # switch scripts: a list of scripts
+```
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import itertools
+import json
+import tomllib
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from model import FormationModel
+
+TOP_KEYS = ("description", "seeds", "time_limit", "max_time", "parameters")
+NOT_SWEPT = ("self", "events", "trace", "rng")
+DEFAULTS: dict[str, Any] = {
+    name: p.default
+    for name, p in inspect.signature(FormationModel.__init__).parameters.items()
+    if name not in NOT_SWEPT
+}
+DEFAULTS["n_agents"] = 11
+DEFAULTS["arrival"] = "random"
+PARAMETER_KEYS = tuple(DEFAULTS)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep: every FormationModel keyword, its seed, and its stable key."""
+
+    params: tuple[tuple[str, Any], ...]
+    seed: int
+    max_time: float | None = None
+    time_limit: float | None = None
+
+    @property
+    def kwargs(self) -> dict[str, Any]:
+        """The FormationModel keywords of this run."""
+        out = dict(self.params)
+        out["switches"] = list(out["switches"])
+        out["heading"] = tuple(out["heading"])
+        return out
+
+    @property
+    def key(self) -> str:
+        """A stable hash of the parameters and the seed."""
+        return run_key(dict(self.params), self.seed)
+
+
+def canonical(value: Any) -> Any:
+    """A JSON-stable form of a parameter value (tuples become lists)."""
+    if isinstance(value, tuple | list):
+        return [canonical(v) for v in value]
+    return value
+
+
+def run_key(params: Mapping[str, Any], seed: int) -> str:
+    """sha256 of the canonical JSON of every parameter and the seed, 16 hex digits."""
+    text = json.dumps(
+        {"params": {k: canonical(params[k]) for k in sorted(params)}, "seed": seed},
+        sort_keys=True,
+        separators=(",", ":"),
+    )
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep: the grid of parameter values and the seeds."""
+
+    name: str
+    description: str
+    grid: dict[str, list[Any]]
+    seeds: tuple[int, ...]
+    time_limit: float | None
+    max_time: float | None
+    source: str  # the TOML text
+
+    def __len__(self) -> int:
+        size = len(self.seeds)
+        for values in self.grid.values():
+            size *= len(values)
+        return size
+
+    def runs(self) -> Iterator[RunSpec]:
+        """Every run, in a fixed order: the grid's product, each with every seed."""
+        keys = list(self.grid)
+        for combo in itertools.product(*(self.grid[k] for k in keys)):
+            params = {**DEFAULTS, **dict(zip(keys, combo, strict=True))}
+            frozen = tuple((k, _freeze(params[k])) for k in PARAMETER_KEYS)
+            for seed in self.seeds:
+                yield RunSpec(frozen, seed, self.max_time, self.time_limit)
+
+
+def _freeze(value: Any) -> Any:
+    if isinstance(value, list | tuple):
+        return tuple(_freeze(v) for v in value)
+    return value
+
+
+def _expand_switches(value: Any, where: str) -> list[tuple[str, ...]]:
+    """Switch scripts: a list whose items are scripts (a string is a one-order script)."""
+    if isinstance(value, str):
+        return [(value,)]
+    if not isinstance(value, list):
+        raise ValueError(f"{where} {value!r}: expected a list of switch scripts")
+    scripts = []
+    for i, item in enumerate(value):
+        if isinstance(item, str):
+            scripts.append((item,))
+        elif isinstance(item, list) and all(isinstance(s, str) for s in item):
+            scripts.append(tuple(item))
+        else:
+            raise ValueError(
+                f"{where}[{i}] {item!r}: expected a script, a list of 'FORMATION@T' strings"
+            )
+    if not scripts:
+        raise ValueError(f"{where} is an empty list: nothing to run")
+    return scripts
+
+
+def _check_value(key: str, value: Any, where: str) -> None:
+    """Build a small model with this one value to let FormationModel judge it."""
+    kwargs: dict[str, Any] = {key: list(value) if key == "switches" else value}
+    if key != "n_agents":
+        kwargs["n_agents"] = 1
+    try:
+        FormationModel(**kwargs)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"{where} {value!r}: {exc}") from None
+
+
+def parse_sweep(text: str, name: str = "sweep") -> Sweep:
+    """A Sweep from TOML text; ValueError with one line naming the bad key and what is allowed."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{name}: not valid TOML ({exc})") from None
+    unknown = sorted(set(data) - set(TOP_KEYS))
+    if unknown:
+        raise ValueError(f"{name}: unknown key {unknown[0]!r}; allowed: {', '.join(TOP_KEYS)}")
+    params = data.get("parameters", {})
+    if not isinstance(params, dict):
+        raise ValueError(f"{name}: 'parameters' must be a table of FormationModel keywords")
+    unknown = sorted(set(params) - set(PARAMETER_KEYS))
+    if unknown:
+        raise ValueError(
+            f"{name}: unknown parameter {unknown[0]!r}; allowed: {', '.join(PARAMETER_KEYS)}"
+        )
+    grid: dict[str, list[Any]] = {}
+    for key, value in params.items():
+        where = f"{name}: parameters.{key}"
+        if key == "switches":
+            values: list[Any] = _expand_switches(value, where)
+        elif key == "heading":
+            values = [tuple(value)] if value and not isinstance(value[0], list) else value
+            values = [tuple(v) for v in values]
+        elif isinstance(value, list):
+            values = value
+        else:
+            values = [value]
+        if not values:
+            raise ValueError(f"{where} is an empty list: nothing to run")
+        for i, v in enumerate(values):
+            _check_value(key, v, f"{where}[{i}]" if len(values) > 1 else where)
+        grid[key] = values
+    formations = grid.get("formation", [DEFAULTS["formation"]])
+    for formation, script in itertools.product(formations, grid.get("switches", [()])):
+        _check_value_pair(formation, script, f"{name}: parameters.switches")
+    seeds = _parse_seeds(data.get("seeds", 1), name)
+    limit = _optional_positive(data.get("time_limit"), f"{name}: time_limit")
+    horizon = _optional_positive(data.get("max_time"), f"{name}: max_time")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise ValueError(f"{name}: description {description!r}: expected a string")
+    return Sweep(name, description, grid, seeds, limit, horizon, text)
+
+
+def _check_value_pair(formation: str, script: tuple[str, ...], where: str) -> None:
+    try:
+        FormationModel(n_agents=1, formation=formation, switches=list(script))
+    except ValueError as exc:
+        raise ValueError(f"{where} {list(script)!r} from {formation!r}: {exc}") from None
+
+
+def _parse_seeds(value: Any, name: str) -> tuple[int, ...]:
+    if isinstance(value, int) and not isinstance(value, bool):
+        if value < 1:
+            raise ValueError(f"{name}: seeds {value!r}: expected a count >= 1 or a list of seeds")
+        return tuple(range(value))
+    if (
+        isinstance(value, list)
+        and value
+        and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in value)
+    ):
+        if len(set(value)) != len(value):
+            raise ValueError(f"{name}: seeds {value!r}: a seed is listed twice")
+        return tuple(value)
+    raise ValueError(f"{name}: seeds {value!r}: expected a count >= 1 or a list of seeds >= 0")
+
+
+def _optional_positive(value: Any, where: str) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+        raise ValueError(f"{where} {value!r}: expected a number > 0")
+    return float(value)
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """A Sweep from a TOML file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) else "not UTF-8 text"
+        raise ValueError(f"sweep {str(path)!r}: cannot read ({reason})") from None
+    return parse_sweep(text, f"sweep {path.name!r}")
+
+
+SHIPPED = Path(__file__).resolve().parent / "sweeps"
+
+
+def resolve_sweep(name_or_path: str) -> Path:
+    """A shipped sweep's file by name (``default``, ``smoke``), or the path as given."""
+    candidate = SHIPPED / f"{name_or_path}.toml"
+    if not Path(name_or_path).exists() and candidate.exists():
+        return candidate
+    return Path(name_or_path)
