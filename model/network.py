@@ -99,7 +99,11 @@ class Network:
             _, _, message = heapq.heappop(queue)
             self.last_delivery = now
             self._deliver(message)
-        if queue and self._event is None:
+        # Messages sent while delivering may have scheduled a later event than the earliest
+        # message still waiting: the next delivery is always at the head of the queue.
+        if queue and queue[0][0] < self._event_time:
+            if self._event is not None:
+                self._event.cancel()
             due = queue[0][0]
             self._event = self._model.schedule_event(self._deliver_due, at=due)
             self._event_time = due

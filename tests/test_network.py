@@ -1,0 +1,57 @@
+"""Message delivery: every message arrives exactly when its latency says, FIFO on every link."""
+
+from __future__ import annotations
+
+import pytest
+
+from model import FormationModel
+
+
+def record_deliveries(model: FormationModel) -> list[tuple[float, float, int, int, int]]:
+    """(due, delivered_at, sender, receiver, send order) of every message, by wrapping delivery."""
+    network = model.network
+    dues: dict[int, tuple[float, int]] = {}
+    log = []
+    sent = iter(range(10**9))
+    send, deliver = network.send, network._deliver
+
+    def sending(msg):
+        send(msg)
+        dues[id(msg)] = (network._link_clock[(id(msg.sender), id(msg.receiver))], next(sent))
+
+    def delivering(msg):
+        due, order = dues.pop(id(msg))
+        log.append((due, model.time, msg.sender.unique_id, msg.receiver.unique_id, order))
+        deliver(msg)
+
+    network.send, network._deliver = sending, delivering
+    return log
+
+
+@pytest.mark.parametrize("latency_model", ["constant", "uniform", "exponential"])
+@pytest.mark.parametrize("interval", [0.0, 0.5, 0.3])
+def test_every_message_is_delivered_at_its_due_time(latency_model, interval):
+    model = FormationModel(
+        n_agents=30,
+        arrival="random",
+        arrival_interval=interval,
+        latency_model=latency_model,
+        switches=["line@20", "column@25"],
+        rng=1,
+    )
+    log = record_deliveries(model)
+    model.run_to_rest()
+    assert log, "messages were sent"
+    late = [entry for entry in log if entry[1] != entry[0]]
+    assert late == []
+
+
+def test_links_are_first_in_first_out():
+    model = FormationModel(n_agents=40, arrival_interval=0.0, latency_model="exponential", rng=7)
+    log = record_deliveries(model)
+    model.run_to_rest()
+    last_order: dict[tuple[int, int], int] = {}
+    for _, _, sender, receiver, order in log:
+        link = (sender, receiver)
+        assert order > last_order.get(link, -1), f"overtaking on link {link}"
+        last_order[link] = order
