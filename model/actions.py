@@ -6,6 +6,7 @@ received one) and changes the agent or the payload. Distances are in units of d.
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -305,24 +306,24 @@ def act_start_hold(ctx: Context) -> None:
     agent.switch_target = agent.orders.popleft()
     agent.switching = True
     agent.held = True
-    agent.awaiting = {side for side in (LEFT, RIGHT) if agent.neighbour(side) is not None}
-    agent.crossed.clear()
+    agent.awaiting = Counter(
+        {side: 1 for side in (LEFT, RIGHT) if agent.neighbour(side) is not None}
+    )
     ctx.cause = ctx.model.record_switch_order(agent, agent.switch_target)
     agent.switch_cause = ctx.cause
     ctx.out = Payload()
 
 
 def act_cross(ctx: Context) -> None:
-    """The leader passes a join wave to one side while holding: that side needs a new hold."""
+    """A join wave passes the holding leader to one side: hold that side again behind it."""
     agent = ctx.agent
     if agent.switching:
-        agent.crossed.add(LEFT if ctx.msg.signal is Signal.L_FORWARD else RIGHT)
-
-
-def act_rehold(ctx: Context) -> None:
-    """Send the hold down that side again, behind the wave that crossed."""
-    ctx.agent.crossed.discard(ctx.agent.side_of(ctx.msg.sender))
-    ctx.out = Payload()
+        side = LEFT if ctx.msg.signal is Signal.L_FORWARD else RIGHT
+        neighbour = agent.neighbour(side)
+        if neighbour is not None:
+            agent.awaiting[side] += 1
+            ctx.targets["rehold"] = neighbour
+            ctx.payload_for["rehold"] = Payload()
 
 
 def act_switch_cause(ctx: Context) -> None:
@@ -342,7 +343,10 @@ def act_release(ctx: Context) -> None:
 
 def act_held_side(ctx: Context) -> None:
     """One side has answered that it is held."""
-    ctx.agent.awaiting.discard(ctx.agent.side_of(ctx.msg.sender))
+    side = ctx.agent.side_of(ctx.msg.sender)
+    ctx.agent.awaiting[side] -= 1
+    if ctx.agent.awaiting[side] <= 0:
+        del ctx.agent.awaiting[side]
 
 
 def act_end_switch(ctx: Context) -> None:
@@ -468,7 +472,6 @@ ACTIONS: dict[str, Callable[[Context], None]] = {
     "START_HOLD": act_start_hold,
     "HOLD": act_hold,
     "CROSS": act_cross,
-    "REHOLD": act_rehold,
     "SWITCH_CAUSE": act_switch_cause,
     "RELEASE": act_release,
     "HELD_SIDE": act_held_side,
@@ -495,7 +498,7 @@ PREDICATES: dict[str, Predicate] = {
     "pending": lambda agent, msg: agent.pending_side is not None,
     "held": lambda agent, msg: agent.held,
     "switching": lambda agent, msg: agent.switching,
-    "awaiting": lambda agent, msg: bool(agent.awaiting),
+    "awaiting": lambda agent, msg: any(v > 0 for v in agent.awaiting.values()),
     "has_order": lambda agent, msg: bool(agent.orders),
     "has_join_nb": lambda agent, msg: agent.neighbour(agent.join_side) is not None,
     "has_outward": lambda agent, msg: agent.neighbour(agent.outward_side) is not None,
@@ -506,7 +509,6 @@ PREDICATES: dict[str, Predicate] = {
     "sender_is_right": lambda agent, msg: msg.sender is agent.right_n,
     "counted": lambda agent, msg: msg.payload.counted,
     "first": lambda agent, msg: msg.payload.first,
-    "sender_side_crossed": lambda agent, msg: agent.side_of(msg.sender) in agent.crossed,
     "target_wedge": _target(Formation.WEDGE),
     "target_line": _target(Formation.LINE),
     "target_column": _target(Formation.COLUMN),

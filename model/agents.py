@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections import deque
+from collections import Counter, deque
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -55,8 +55,7 @@ class FormationAgent(ContinuousSpaceAgent):
         self.busy_with: FormationAgent | None = None
         self.held = False
         self.switching = False
-        self.awaiting: set[str] = set()
-        self.crossed: set[str] = set()
+        self.awaiting: Counter[str] = Counter()  # Held answers still due, per side
         self.orders: deque[Formation] = deque()
         self.switch_target: Formation | None = None
         self.switch_cause: tuple[str, int] = ("switch", -1)

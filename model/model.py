@@ -113,9 +113,7 @@ class FormationModel(Model):
         waiting = [e.arrive for e in script if sequential and e.arrive is not None]
         if sequential:
             script = [e for e in script if e.arrive is None]
-        self._planned_formation = next(
-            (e.switch for e in reversed(script) if e.switch is not None), self.formation
-        )
+        self._ordered_formation = self.formation  # the shape of the last order given so far
 
         super().__init__(rng=rng)
         self.spacing = float(spacing)
@@ -231,6 +229,7 @@ class FormationModel(Model):
                 self._next_arrival_due = False
                 self._arrive(event.arrive)
             else:
+                self._ordered_formation = event.switch
                 self._pending_orders.append(event.switch)
         self._deliver_orders()
         self._maybe_next_arrival()
@@ -291,9 +290,14 @@ class FormationModel(Model):
     def order_switch(self, formation: str) -> None:
         """Tell the leader now to switch to another formation (runs on at the next step)."""
         target = parse_formation(formation)
-        if target is self._planned_formation:
-            check_switch_sequence(self._planned_formation, [ScriptEvent(self.time, switch=target)])
-        self._planned_formation = target
+        later = [e for e in self._script if e.switch is not None]
+        try:
+            check_switch_sequence(
+                self._ordered_formation, [ScriptEvent(self.time, switch=target), *later]
+            )
+        except ValueError as exc:
+            raise ValueError(f"order_switch({str(target)!r}) at t={self.time:g}: {exc}") from None
+        self._ordered_formation = target
         self._pending_orders.append(target)
         self._deliver_orders()
         self.running = True

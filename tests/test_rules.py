@@ -61,7 +61,7 @@ def test_rows_name_only_known_actions_predicates_and_state_variables():
 
 def test_every_row_fires_on_the_reference_scenarios():
     fired = set()
-    for seed in (51, 46):
+    for seed in (89, 102, 12):
         formation, events, latency_model = random_events(seed)
         model = FormationModel(
             events=events, formation=formation, latency_model=latency_model, rng=seed

@@ -116,3 +116,35 @@ def test_joins_balances_and_switches_keep_working_after_a_switch(source, first, 
     assert snap["metrics"]["switches"] == 2
     assert snap["metrics"]["joins"] == 19
     assert snap["metrics"]["balance_maneuvers"] >= 1, "joins after a switch still balance"
+
+
+# Found by adversarial fuzzing: a join wave that reaches the holding leader after one side has
+# already answered Held used to be overtaken by the column zigzag on that side.
+CROSSING_AFTER_HELD = [
+    ("wedge", [{"t": 0.0, "arrive": "leader"}] * 2 + [{"t": 99.5, "arrive": "left_end"}], 6),
+    ("line", [{"t": 0.0, "arrive": "leader"}] * 3 + [{"t": 99.0, "arrive": "right_end"}], 98),
+    ("line", [{"t": 0.0, "arrive": "leader"}] * 3 + [{"t": 98.0, "arrive": "right_end"}], 187),
+]
+
+
+@pytest.mark.parametrize(("formation", "arrivals", "seed"), CROSSING_AFTER_HELD)
+def test_a_join_wave_crossing_the_leader_after_a_side_is_held_is_drained_first(
+    formation, arrivals, seed
+):
+    events = [*arrivals, {"t": 100.0, "switch": "column"}]
+    model = FormationModel(
+        formation=formation, events=events, latency_model="exponential", rng=seed
+    )
+    snap = run_valid(model)
+    assert snap["formation"] == "column"
+
+
+def test_an_order_that_would_make_a_later_scripted_switch_a_no_op_is_refused():
+    model = FormationModel(
+        formation="line", n_agents=3, arrival_interval=1.0, switches=["wedge@10", "line@20"], rng=0
+    )
+    model.run_until(5)
+    with pytest.raises(ValueError, match="already 'wedge'"):
+        model.order_switch("wedge")
+    model.order_switch("column")
+    assert run_valid(model)["formation"] == "line"
