@@ -12,12 +12,20 @@ def main() -> int:
     report = sub.add_parser("report", help="report.md, report.html and figures of a sweep")
     report.add_argument("results", type=Path, help="a results folder written by python -m batch")
     report.add_argument("--out", type=Path, required=True, help="folder for the report")
+    figures = sub.add_parser("figures", help="the thesis's figures 4.1-4.3, the switches, a GIF")
+    figures.add_argument("--out", type=Path, required=True, help="folder for the figures")
     args = parser.parse_args()
-    from analysis.report import write_report
-
     try:
+        if args.command == "figures":
+            from analysis.figures import write_figures
+
+            for path in write_figures(args.out):
+                print(f"wrote {path}")
+            return 0
+        from analysis.report import write_report
+
         path = write_report(args.results, args.out)
-    except ValueError as exc:
+    except (ValueError, OSError) as exc:
         print(f"python -m analysis {args.command}: error: {exc}", file=sys.stderr)
         return 2
     print(f"wrote {path} and {path.with_suffix('.html')}")

@@ -56,6 +56,7 @@ def draw_formation(ax: Axes, snapshot: dict[str, Any], title: str | None = None)
     if leaders:
         lx, ly = leaders[0]["pos"][0] / d, leaders[0]["pos"][1] / d
         hx, hy = snapshot["heading"]
+        ax.plot([lx + 1.8 * hx], [ly + 1.8 * hy], alpha=0)  # keep the arrow inside the view
         ax.annotate(
             "",
             xy=(lx + 1.5 * hx, ly + 1.5 * hy),
