@@ -150,8 +150,8 @@ def animation(out: Path, frames_every: float = 2.0) -> Path:
     return path
 
 
-def write_figures(out: str | Path) -> list[Path]:
-    """Every figure, into out."""
+def write_figures(out: str | Path, frames_every: float = 2.0) -> list[Path]:
+    """Every figure, into out (the animation has a frame every `frames_every` time units)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     return [
@@ -159,5 +159,5 @@ def write_figures(out: str | Path) -> list[Path]:
         _switch_figure("wedge", "line", out, "4_2"),
         _switch_figure("line", "wedge", out, "4_3"),
         figure_switches(out),
-        animation(out),
+        animation(out, frames_every),
     ]
