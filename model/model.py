@@ -26,6 +26,7 @@ from model.scenario import (
     generated_arrivals,
     parse_events,
     parse_formation,
+    parse_selector,
     parse_switch,
     read_scenario,
 )
@@ -286,6 +287,12 @@ class FormationModel(Model):
             self._script.insert(index, event)
             self._next_arrival_due = True
             self.schedule_event(self._run_script, at=due)
+
+    def arrive_now(self, selector: str | Mapping[str, Any] = "random") -> None:
+        """Bring one more free agent in now, meeting the member the selector names."""
+        self._arrive(parse_selector(selector, "arrive_now"))
+        self.n_arrivals += 1
+        self.running = True
 
     def order_switch(self, formation: str) -> None:
         """Tell the leader now to switch to another formation (runs on at the next step)."""

@@ -68,6 +68,10 @@ class Network:
         """True when no message is in flight."""
         return not self._queue
 
+    def in_flight(self) -> list[tuple[Message, float]]:
+        """Every message in flight with its delivery time (for drawing)."""
+        return [(message, due) for due, _, message in self._queue]
+
     def send(self, message: Message) -> None:
         """Put a message in flight and count it."""
         now = self._model.time
