@@ -7,19 +7,11 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NoReturn
 
 from batch.runner import run_sweep
 from batch.store import ResultStore
 from batch.sweep import SHIPPED, load_sweep, parse_sweep, resolve_sweep
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line and exit 2."""
-
-    def error(self, message: str) -> NoReturn:
-        """Print 'PROG: error: MESSAGE' and exit 2."""
-        self.exit(2, f"{self.prog}: error: {message}\n")
+from model.cli import OneLineParser
 
 
 def build_parser() -> OneLineParser:

@@ -10,6 +10,21 @@ import pytest
 from model import FormationModel, invariants
 from model.shape import chain_positions, frame_offsets
 
+#: The example scenario of the issue.
+EXAMPLE_SCENARIO: dict[str, Any] = {
+    "formation": "wedge",
+    "spacing": 1.0,
+    "latency": 1.0,
+    "heading": [0, 1],
+    "events": [
+        {"t": 0, "arrive": "leader"},
+        {"t": 10, "arrive": {"side": "right", "index": 2}},
+        {"t": 10, "arrive": "left_end"},
+        {"t": 60, "switch": "line"},
+        {"t": 90, "arrive": "random"},
+    ],
+}
+
 SELECTORS = ("leader", "left_end", "right_end", "random")
 FORMATIONS = ("wedge", "line", "column")
 

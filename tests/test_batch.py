@@ -162,10 +162,10 @@ def test_a_folder_with_another_sweep_is_refused(tmp_path):
     assert proc.returncode == 2 and "different sweep" in proc.stderr
 
 
-def test_resume_after_kill_9_gives_the_uninterrupted_result(tmp_path):
+def start_slow_sweep(tmp_path: Path, out: Path, workers: str, **popen) -> subprocess.Popen:
+    """Start the slow sweep in a subprocess and return once its first chunk is committed."""
     path = tmp_path / "slow.toml"
     path.write_text(SLOW)
-    killed = tmp_path / "killed"
     proc = subprocess.Popen(
         [
             sys.executable,
@@ -174,19 +174,31 @@ def test_resume_after_kill_9_gives_the_uninterrupted_result(tmp_path):
             "run",
             str(path),
             "--out",
-            str(killed),
+            str(out),
             "--workers",
-            "2",
+            workers,
             "--no-progress",
         ],
         cwd=ROOT,
+        **popen,
+    )
+    deadline = time.monotonic() + 300
+    while not list((out / "chunks").glob("part-*.json")) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return proc
+
+
+def test_resume_after_kill_9_gives_the_uninterrupted_result(tmp_path):
+    killed = tmp_path / "killed"
+    proc = start_slow_sweep(
+        tmp_path,
+        killed,
+        "2",
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         start_new_session=True,
     )
-    deadline = time.monotonic() + 300
-    while not list((killed / "chunks").glob("part-*.json")) and time.monotonic() < deadline:
-        time.sleep(0.1)
+    path = tmp_path / "slow.toml"
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     done_before, _ = ResultStore(killed).written_keys()
@@ -226,30 +238,10 @@ def test_a_run_that_fails_is_recorded_and_the_sweep_goes_on(tmp_path):
 
 
 def test_ctrl_c_stops_cleanly_and_keeps_what_finished(tmp_path):
-    path = tmp_path / "slow.toml"
-    path.write_text(SLOW)
     out = tmp_path / "r"
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "batch",
-            "run",
-            str(path),
-            "--out",
-            str(out),
-            "--workers",
-            "1",
-            "--no-progress",
-        ],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
+    proc = start_slow_sweep(
+        tmp_path, out, "1", stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
-    deadline = time.monotonic() + 300
-    while not list((out / "chunks").glob("part-*.json")) and time.monotonic() < deadline:
-        time.sleep(0.1)
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 130, stderr

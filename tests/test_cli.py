@@ -10,26 +10,12 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import EXAMPLE_SCENARIO
 
 from model import invariants
 
 ROOT = Path(__file__).resolve().parents[1]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-
-#: The example scenario of the issue.
-EXAMPLE_SCENARIO = {
-    "formation": "wedge",
-    "spacing": 1.0,
-    "latency": 1.0,
-    "heading": [0, 1],
-    "events": [
-        {"t": 0, "arrive": "leader"},
-        {"t": 10, "arrive": {"side": "right", "index": 2}},
-        {"t": 10, "arrive": "left_end"},
-        {"t": 60, "switch": "line"},
-        {"t": 90, "arrive": "random"},
-    ],
-}
 
 
 def run_cli(*args: str | Path) -> subprocess.CompletedProcess[str]:

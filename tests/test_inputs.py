@@ -11,24 +11,9 @@ from typing import Any
 
 import mesa
 import pytest
-from conftest import run_valid
+from conftest import EXAMPLE_SCENARIO, run_valid
 
 from model import FormationModel
-
-#: The example scenario of the issue.
-EXAMPLE_SCENARIO: dict[str, Any] = {
-    "formation": "wedge",
-    "spacing": 1.0,
-    "latency": 1.0,
-    "heading": [0, 1],
-    "events": [
-        {"t": 0, "arrive": "leader"},
-        {"t": 10, "arrive": {"side": "right", "index": 2}},
-        {"t": 10, "arrive": "left_end"},
-        {"t": 60, "switch": "line"},
-        {"t": 90, "arrive": "random"},
-    ],
-}
 
 
 def fragments(*parts: str) -> str:
