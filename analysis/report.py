@@ -115,9 +115,14 @@ def fit_per_join(results: Results, seed: int = 0) -> pd.DataFrame:
         if part["size_before"].nunique() < 2:
             continue
         fit = straight_line(part["size_before"], part["messages"], part["seed"], seed=seed)
+        big = part[part["size_before"] >= part["size_before"].max() / 8]
+        power = power_law(big["size_before"], big["messages"], big["seed"], seed=seed)
         rows.append(
             {
                 "formation": formation,
+                "exponent": power.exponent,
+                "exponent_low": power.low,
+                "exponent_high": power.high,
                 "slope": fit.slope,
                 "slope_low": fit.slope_low,
                 "slope_high": fit.slope_high,
@@ -178,7 +183,8 @@ def verdict(fits: pd.DataFrame, per_join: pd.DataFrame) -> list[str]:
         sentences.append(
             f"One join into a formation of m members costs {j['slope']:.3f}·m + "
             f"{j['intercept']:.2f} messages (slope 95% CI {j['slope_low']:.3f} to "
-            f"{j['slope_high']:.3f}, R² {j['r2']:.3f}): "
+            f"{j['slope_high']:.3f}, R² {j['r2']:.3f}; on log-log axes m^{j['exponent']:.2f}, "
+            f"95% CI {j['exponent_low']:.2f} to {j['exponent_high']:.2f}): "
             + ("linear in the formation's size." if line_is_linear else "not a clean line.")
         )
     if linear:
