@@ -373,6 +373,18 @@ def build(folder: str | Path, out: Path) -> list[Block]:
         image = figure_growth(results, column, title, unit, out)
         if image:
             blocks.append(Block("figure", title, image=image))
+    from analysis.figures import write_figures
+
+    blocks.append(Block("h2", "The thesis's figures, redrawn from runs of this model"))
+    captions = {
+        "figure_4_1.png": "Figure 4.1 a-d: eleven agents establish a wedge",
+        "figure_4_2.png": "Figure 4.2: switching from a wedge to a line",
+        "figure_4_3.png": "Figure 4.3: switching from a line to a wedge",
+        "switches.png": "the six switches: where each member was and where it went",
+        "run.gif": "a whole run (11 agents, a wedge, a line, a wedge again)",
+    }
+    for path in write_figures(out / "thesis", frames_every=4.0):
+        blocks.append(Block("figure", captions[path.name], image=f"thesis/{path.name}"))
     blocks += [
         Block("h2", "Exponents per formation and arrival policy"),
         Block("table", table=fits[fits["arrival"] != "all"].drop(columns=["title"]).round(3)),

@@ -111,6 +111,8 @@ def test_report_is_written_with_figures_and_a_verdict_from_the_data(results_fold
         assert (tmp_path / f"{stem}.png").stat().st_size > 1000
         assert (tmp_path / f"{stem}.svg").exists()
         assert f"({stem}.png)" in text
+    for name in ("figure_4_1.png", "switches.png", "run.gif"):
+        assert (tmp_path / "thesis" / name).exists() and f"(thesis/{name})" in text
     # the sentence about one join quotes the fitted slope, which is 1 message per member
     assert "One join into a formation of m members costs 1.0" in text
 

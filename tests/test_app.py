@@ -33,6 +33,20 @@ pytestmark = pytest.mark.skipif(
 )
 
 
+def role_pixels(path: Path, role: str) -> int:
+    """How many pixels of a picture have the colour of a role."""
+    from PIL import Image
+
+    from model.draw import ROLE_COLOURS
+
+    code = ROLE_COLOURS[role].lstrip("#")
+    want = tuple(int(code[i : i + 2], 16) for i in (0, 2, 4))
+    with Image.open(path) as image:
+        rgb = image.convert("RGB")
+        pixels = [rgb.getpixel((x, y)) for x in range(rgb.width) for y in range(rgb.height)]
+    return sum(1 for p in pixels if all(abs(a - b) < 12 for a, b in zip(p, want, strict=True)))
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -101,5 +115,9 @@ def test_the_page_draws_the_formation_and_reacts_to_step_and_switch(server):
         for _ in range(25):
             page.get_by_role("button", name="Step").click()
         page.get_by_text("leader's formation: line").wait_for(timeout=60_000)
+        shot = OUTPUT / "formation.png"
+        page.locator("img").first.screenshot(path=str(shot))
+        # right-follower blue is used for nothing but agents in the picture
+        assert role_pixels(shot, "right_follower") > 20, "the followers are drawn"
         page.screenshot(path=str(OUTPUT / "app-after-switch.png"), full_page=True)
         browser.close()
