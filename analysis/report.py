@@ -220,14 +220,19 @@ def _save(fig: plt.Figure, out: Path, stem: str) -> str:
     return f"{stem}.png"
 
 
+def _formation_panels(formations: list[str]) -> tuple[plt.Figure, np.ndarray]:
+    """One panel per formation, side by side, sharing the y axis."""
+    fig, axes = plt.subplots(1, len(formations), figsize=(4.6 * len(formations), 4.0), sharey=True)
+    return fig, np.atleast_1d(axes)
+
+
 def figure_growth(results: Results, column: str, title: str, unit: str, out: Path) -> str | None:
     """Per-n means with 95% intervals over seeds, log-log, one panel per formation."""
     runs = results.runs
     formations = [f for f in results.formations if (runs[runs["formation"] == f][column] > 0).any()]
     if not formations:
         return None
-    fig, axes = plt.subplots(1, len(formations), figsize=(4.6 * len(formations), 4.0), sharey=True)
-    axes = np.atleast_1d(axes)
+    fig, axes = _formation_panels(formations)
     for ax, formation in zip(axes, formations, strict=True):
         part = runs[runs["formation"] == formation]
         for policy in results.policies:
@@ -271,8 +276,7 @@ def figure_per_join(results: Results, per_join: pd.DataFrame, out: Path) -> str 
     if joins.empty:
         return None
     formations = results.formations
-    fig, axes = plt.subplots(1, len(formations), figsize=(4.6 * len(formations), 4.0), sharey=True)
-    axes = np.atleast_1d(axes)
+    fig, axes = _formation_panels(formations)
     for ax, formation in zip(axes, formations, strict=True):
         part = joins[joins["formation"] == formation]
         for policy in results.policies:
