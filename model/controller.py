@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 from model.actions import ACTIONS, PREDICATES, Context
 from model.messages import Message, Payload
 from model.rules import TABLE, Rule, rows_for
-from model.state import Signal
+from model.state import Signal, Status
 
 if TYPE_CHECKING:
     from model.agents import FormationAgent
@@ -43,9 +43,22 @@ def guard_holds(rule: Rule, agent: FormationAgent, msg: Message) -> bool:
     return all(predicate(agent, msg) != negate for predicate, negate in conds)
 
 
+#: Per signal, the rows once the deferral rows are left out: an agent in formation that is not
+#: busy, waiting for an address or holding matches none of them, so they need no evaluation.
+_UNBLOCKED: dict[Signal, tuple[Rule, ...]] = {
+    sig: tuple(r for r in rows_for(sig) if "DEFER" not in r.actions) for sig in Signal
+}
+
+
 def select(agent: FormationAgent, msg: Message) -> Rule | None:
     """The first row, in table order, whose signal and guard match."""
-    for rule in rows_for(msg.signal):
+    unblocked = (
+        agent.SF is Status.IN_FORMATION
+        and agent.busy_with is None
+        and agent.pending_side is None
+        and not agent.held
+    )
+    for rule in _UNBLOCKED[msg.signal] if unblocked else rows_for(msg.signal):
         if guard_holds(rule, agent, msg):
             return rule
     return None
