@@ -30,26 +30,25 @@ class Payload:
     address: FormationAgent | None = None  # another carried address (newcomer, successor)
     offset: tuple[float, float] | None = None  # the answering member's position
     imbalance: int = 0  # balance: the left-minus-right count handed to the new leader
-    orders: tuple[Formation, ...] = ()  # balance: switch orders handed to the new leader
     formation: Formation | None = None  # answer: the formation being performed (F)
     first: bool = False  # a newcomer's own wave on its first hop (never copied on)
 
     def copy(self) -> Payload:
-        """A shallow copy to grow and send on."""
+        """A shallow copy to grow and send on (``first`` is not carried on)."""
         return Payload(
-            self.a,
-            self.b,
-            self.c,
-            self.i_left,
-            self.i_right,
-            self.counted,
-            self.side,
-            self.ln,
-            self.rn,
-            self.address,
-            self.offset,
-            self.imbalance,
-            self.formation,
+            a=self.a,
+            b=self.b,
+            c=self.c,
+            i_left=self.i_left,
+            i_right=self.i_right,
+            counted=self.counted,
+            side=self.side,
+            ln=self.ln,
+            rn=self.rn,
+            address=self.address,
+            offset=self.offset,
+            imbalance=self.imbalance,
+            formation=self.formation,
         )
 
 

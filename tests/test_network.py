@@ -55,3 +55,28 @@ def test_links_are_first_in_first_out():
         link = (sender, receiver)
         assert order > last_order.get(link, -1), f"overtaking on link {link}"
         last_order[link] = order
+
+
+def test_a_payload_copy_keeps_every_value_but_the_first_hop_mark():
+    from dataclasses import fields
+
+    from model.messages import Payload
+    from model.state import Formation
+
+    original = Payload(
+        a=1.5,
+        b=2.0,
+        c=3,
+        i_left=4,
+        i_right=5,
+        counted=True,
+        side="left",
+        offset=(1.0, 2.0),
+        imbalance=-1,
+        formation=Formation.COLUMN,
+        first=True,
+    )
+    copy = original.copy()
+    for f in fields(Payload):
+        expected = False if f.name == "first" else getattr(original, f.name)
+        assert getattr(copy, f.name) == expected, f.name
