@@ -21,7 +21,7 @@ import matplotlib.ticker
 import numpy as np
 import pandas as pd
 
-from analysis.fits import PowerFit, linear_or_quadratic, power_law, straight_line
+from analysis.fits import linear_or_quadratic, power_law, straight_line
 from analysis.load import Results, load
 
 #: One colour per arrival policy, kept across every figure (colour-blind safe).
@@ -452,13 +452,3 @@ def write_report(folder: str | Path, out: str | Path) -> Path:
             fh.write(text)
         os.replace(tmp, out / name)
     return out / "report.md"
-
-
-def fitted(fits: pd.DataFrame, quantity: str, formation: str = "all") -> PowerFit | None:
-    """The pooled fit of one quantity as a PowerFit (for notebooks and notes)."""
-    rows = fits[(fits["quantity"] == quantity) & (fits["formation"] == formation)]
-    rows = rows[rows["arrival"] == "all"]
-    if rows.empty:
-        return None
-    r = rows.iloc[0]
-    return PowerFit(r["exponent"], float("nan"), r["low"], r["high"], r["r2"], int(r["points"]))

@@ -36,12 +36,6 @@ class Selector:
     side: str = ""
     index: int = 0
 
-    def to_json(self) -> str | dict[str, Any]:
-        """The selector as it is written in a scenario file."""
-        if self.name == "side":
-            return {"side": self.side, "index": self.index}
-        return self.name
-
 
 @dataclass(frozen=True)
 class ScriptEvent:
@@ -50,12 +44,6 @@ class ScriptEvent:
     t: float
     arrive: Selector | None = None
     switch: Formation | None = None
-
-    def to_json(self) -> dict[str, Any]:
-        """The event as it is written in a scenario file."""
-        if self.arrive is not None:
-            return {"t": self.t, "arrive": self.arrive.to_json()}
-        return {"t": self.t, "switch": str(self.switch)}
 
 
 def parse_formation(value: Any, where: str = "formation") -> Formation:

@@ -92,16 +92,5 @@ class Signal(StrEnum):
     LINK = "Link"
 
 
-SWITCH_SIGNAL = {
-    Formation.WEDGE: Signal.W_SWITCH,
-    Formation.COLUMN: Signal.C_SWITCH,
-    Formation.LINE: Signal.L_SWITCH,
-}
-
 #: Signals that are environment inputs rather than messages between agents (never counted).
 NOT_MESSAGES = frozenset({Signal.DISCOVERED, Signal.NONE, Signal.SWITCH_ORDER})
-
-#: Signals added by this model for concurrency control and relinking.
-ADDED_SIGNALS = frozenset(
-    {Signal.SPLIT, Signal.SPLIT_ACK, Signal.COUNT, Signal.HOLD, Signal.HELD, Signal.LINK}
-)
