@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter, deque
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from mesa.experimental.continuous_space import ContinuousSpaceAgent
@@ -71,6 +71,8 @@ class FormationAgent(ContinuousSpaceAgent):
         self.motion_end = 0.0
         self.join_index = -1
         self.arrival_time = 0.0
+        self.met: tuple[str, int] = ("unknown", -1)  # side and index of the member it met
+        self.detour: Any = None  # spatial mode: an obstacle detour under way (model.spatial)
         self.position = self.world_pos
 
     # --- roles and sides -------------------------------------------------------------
@@ -178,7 +180,7 @@ class FormationAgent(ContinuousSpaceAgent):
     def sync_position(self) -> None:
         """Write the current world position into the Mesa continuous space."""
         model = self.model
-        if self.offset is not None:
+        if self.offset is not None and self.detour is None:
             self.world_pos = to_world(
                 self.shown_offset(model.time), model.frame_origin(), self.heading, model.spacing
             )

@@ -15,6 +15,7 @@ from mesa.experimental.continuous_space import ContinuousSpace
 
 from model.agents import FormationAgent
 from model.controller import Controller, ProtocolError
+from model.departure import chain_place, leave_chain
 from model.geometry import right_vector, unit_heading
 from model.messages import Message
 from model.network import LATENCY_MODELS, Network, make_latency_sampler
@@ -31,6 +32,7 @@ from model.scenario import (
     read_scenario,
 )
 from model.shape import slot_errors
+from model.spatial import Spatial, check_spatial
 from model.state import Formation, Role, Signal, Status
 
 SNAPSHOT_SCHEMA = 1
@@ -38,6 +40,13 @@ MET_ROLE = {
     Signal.ANSWER_B: "leader",
     Signal.ANSWER_C: "right_follower",
     Signal.ANSWER_D: "left_follower",
+}
+SPATIAL_METRICS = {  # scripted runs report the spatial metrics too, at their empty values
+    "avoidance_episodes": 0,
+    "recovery_error_max": None,
+    "lost_to_timeout": 0,
+    "rejoin_time": None,
+    "beacons": 0,
 }
 SPAWN_DISTANCE = 3.0  # a newcomer appears this many spacings from the member it meets
 
@@ -62,6 +71,18 @@ class FormationModel(Model):
             ``arrival_interval`` more: joins one at a time, as in the thesis, with no idle time.
         formation_velocity: fv, the formation's speed along its heading (0: it stays put).
         timed_moves: actions take distance / fv instead of completing at once (needs fv > 0).
+        mode: ``scripted`` (arrivals by policy or events) or ``spatial`` (free agents scattered
+            in the workspace find the formation by its HELLO beacons; docs/protocol.md 10).
+            The keywords below are used in spatial mode only.
+        searching_velocity: sv, the free agents' speed (> fv in spatial mode, section 4.1).
+        beacon_period: time between the members' HELLO beacons.
+        beacon_range: distance within which a beacon is heard (world units).
+        workspace: side of the square, centred on the meeting point, agents scatter in.
+        contact_range: a free agent this close to a member discovers it (row b).
+        obstacles: circles ``{"circle": [x, y, r]}`` and rectangles
+            ``{"rect": [x0, y0, x1, y1]}`` in world coordinates (section 3.4).
+        recovery_timeout: the threshold time t of section 3.4: a member still detouring
+            after it becomes free and looks for the formation again.
         trace: keep a record of every message sent (``model.network.trace``).
         rng: seed of the model's random number generator.
     """
@@ -81,6 +102,14 @@ class FormationModel(Model):
         sequential: bool = False,
         formation_velocity: float = 0.0,
         timed_moves: bool = False,
+        mode: str = "scripted",
+        searching_velocity: float = 1.0,
+        beacon_period: float = 1.0,
+        beacon_range: float = 30.0,
+        workspace: float = 20.0,
+        contact_range: float = 1.0,
+        obstacles: Sequence[Mapping[str, Sequence[float]]] = (),
+        recovery_timeout: float = 60.0,
         trace: bool = False,
         rng: int | None = None,
     ) -> None:
@@ -105,7 +134,31 @@ class FormationModel(Model):
             raise ValueError(f"trace {trace!r}: expected true or false")
         if rng is not None and (isinstance(rng, bool) or not isinstance(rng, int)):
             raise ValueError(f"rng {rng!r}: expected an integer seed or None")
+        spatial = check_spatial(
+            mode,
+            searching_velocity,
+            beacon_period,
+            beacon_range,
+            workspace,
+            contact_range,
+            obstacles,
+            recovery_timeout,
+            formation_velocity,
+        )
+        if mode == "spatial":
+            for name, value in (("arrival", arrival), ("events", events)):
+                if value is not None:
+                    raise ValueError(
+                        f"{name} given with mode 'spatial': free agents find the formation "
+                        "themselves; give n_agents only"
+                    )
+            if sequential:
+                raise ValueError("sequential=True with mode 'spatial': arrivals are not scripted")
+            arrival = "leader"
         script = self._script_from(n_agents, arrival, arrival_interval, switches, events)
+        n_free = sum(1 for e in script if e.arrive is not None)
+        if mode == "spatial":
+            script = [e for e in script if e.arrive is None]
         check_switch_sequence(self.formation, script)
         if not isinstance(sequential, bool):
             raise ValueError(f"sequential {sequential!r}: expected true or false")
@@ -121,7 +174,7 @@ class FormationModel(Model):
         self.latency = float(latency)
         self.formation_velocity = float(formation_velocity)
         self.timed_moves = bool(timed_moves)
-        self.n_arrivals = sum(1 for e in script if e.arrive is not None) + len(waiting)
+        self.n_arrivals = n_free
         self.arrival_interval = float(arrival_interval)
         self._waiting_arrivals: deque[Selector] = deque(waiting)
         self._next_arrival_due = False
@@ -146,6 +199,7 @@ class FormationModel(Model):
         self._motion_end = 0.0
         self._last_script_time = 0.0
         self.joins: dict[int, dict[str, Any]] = {}
+        self.departures: list[dict[str, Any]] = []
         self.members: list[FormationAgent] = []
         self.balance_maneuvers = 0
         self.joins_left = 0
@@ -164,6 +218,8 @@ class FormationModel(Model):
         leader.offset = [0.0, 0.0]
         self.members.append(leader)
         self.leader_agent = leader
+        self.mode = mode
+        self.spatial = Spatial(self, spatial, n_free) if mode == "spatial" else None
 
         self._script = deque(script)
         for t in sorted({e.t for e in script}):
@@ -245,6 +301,7 @@ class FormationModel(Model):
         agent = FormationAgent(self, spot)
         agent.join_index = self._arrivals_made
         agent.arrival_time = self.time
+        agent.met = chain_place(self, member)
         self._arrivals_made += 1
         cause = ("join", agent.join_index)
         self.controller.fire(agent, Message(Signal.DISCOVERED, member, agent, cause))
@@ -326,8 +383,12 @@ class FormationModel(Model):
             "size_before": len(self.members),
             "met_role": MET_ROLE[answer.signal],
             "side": "left" if answer.signal is Signal.ANSWER_D else "right",
+            "met_side": agent.met[0],
+            "met_index": agent.met[1],
             "balanced": False,
         }
+        if self.spatial is not None:
+            self.spatial.note_join(agent)
         self.members.append(agent)
         if answer.signal is Signal.ANSWER_D:
             self.joins_left += 1
@@ -343,6 +404,13 @@ class FormationModel(Model):
         self.balance_maneuvers += 1
         self.leader_reassignments += 1
         return ("balance", self.balance_maneuvers - 1)
+
+    def member_departs(self, agent: FormationAgent) -> None:
+        """A member leaves the chain (spatial timeout); the shape closes behind it.
+
+        A stub without messages (model/departure.py), to be wired to the graceful leave.
+        """
+        leave_chain(self, agent)
 
     def note_new_leader(self, agent: FormationAgent) -> None:
         """An agent has taken the leader role."""
@@ -405,6 +473,7 @@ class FormationModel(Model):
             and not self._waiting_arrivals
             and not self._pending_orders
             and self.time >= self._motion_end
+            and (self.spatial is None or self.spatial.idle())
         )
 
     def stalled_agents(self) -> list[FormationAgent]:
@@ -429,7 +498,8 @@ class FormationModel(Model):
         """A generous horizon: the last scripted event plus many formation-wide waves."""
         last = max(self._last_script_time, self._script[-1].t if self._script else 0.0)
         n = self.n_arrivals + 1
-        return last + 200.0 * self.latency * (n + 10) + self._motion_end
+        spatial = 0.0 if self.spatial is None else self.spatial.horizon()
+        return last + 200.0 * self.latency * (n + 10) + self._motion_end + spatial
 
     def run_to_rest(
         self, max_time: float | None = None, time_limit: float | None = None
@@ -505,6 +575,7 @@ class FormationModel(Model):
             "time_to_rest": self.time_to_rest,
             "shape_error_max": max(known) if complete else None,
             "shape_error_mean": sum(known) / len(known) if complete else None,
+            **(SPATIAL_METRICS if self.spatial is None else self.spatial.metrics()),
         }
         snap["joins"] = joins
         return snap

@@ -1,0 +1,452 @@
+"""Spatial mode: free agents climb the members' HELLO beacons; members detour round obstacles.
+
+Sections 4.1 / 4.2.2 (search) and 3.4 (obstacles, recovery) of the thesis; the rules and
+their costs are in docs/protocol.md section 10. Everything moves on one recurring Mesa event
+every ``MOTION_DT``; beacons are sampled every ``beacon_period``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from mesa.time import Schedule
+
+from model.departure import chain_place, quiet
+from model.geometry import right_vector, to_world
+from model.messages import Message
+from model.obstacles import Obstacle, clearance, nearest, parse_obstacles, segment_clear
+from model.scenario import check_number
+from model.state import Signal, Status
+
+if TYPE_CHECKING:
+    from model.agents import FormationAgent
+    from model.model import FormationModel
+
+MODES = ("scripted", "spatial")
+MOTION_DT = 0.25  # the motion tick: free and detouring agents move every dt time units
+TURN_LOG = math.radians(5.0)  # section 3.4: a heading change beyond 5 degrees starts a new leg
+CLEARANCE = 0.25  # distance kept from obstacles, in units of d
+HOLD = 0.05  # a detour holds still when no way along the boundary gets this much closer
+SPAWN_TRIES = 1000
+
+
+@dataclass(frozen=True)
+class SpatialParams:
+    """The spatial mode's keywords, validated."""
+
+    searching_velocity: float
+    beacon_period: float
+    beacon_range: float
+    workspace: float
+    contact_range: float
+    obstacles: tuple[Obstacle, ...]
+    recovery_timeout: float
+
+
+def check_spatial(
+    mode: str,
+    searching_velocity: float,
+    beacon_period: float,
+    beacon_range: float,
+    workspace: float,
+    contact_range: float,
+    obstacles: Sequence[Any],
+    recovery_timeout: float,
+    formation_velocity: float,
+) -> SpatialParams:
+    """Validate the spatial keywords (also in scripted mode, where they are unused)."""
+    if mode not in MODES:
+        raise ValueError(f"mode {mode!r}: expected one of {', '.join(MODES)}")
+    check_number(searching_velocity, "searching_velocity", strict=True)
+    if mode == "spatial" and searching_velocity <= formation_velocity:
+        raise ValueError(
+            f"searching_velocity {searching_velocity!r}: expected a number > "
+            f"formation_velocity {formation_velocity!r} (section 4.1)"
+        )
+    check_number(beacon_period, "beacon_period", strict=True)
+    check_number(beacon_range, "beacon_range", strict=True)
+    check_number(workspace, "workspace", strict=True)
+    check_number(contact_range, "contact_range", strict=True)
+    check_number(recovery_timeout, "recovery_timeout", strict=True)
+    return SpatialParams(
+        float(searching_velocity),
+        float(beacon_period),
+        float(beacon_range),
+        float(workspace),
+        float(contact_range),
+        parse_obstacles(obstacles),
+        float(recovery_timeout),
+    )
+
+
+def recovery_vector(
+    fv: float,
+    alpha: float,
+    ti: float,
+    legs: Sequence[tuple[float, float, float]],
+    shift: Sequence[float] = (0.0, 0.0),
+) -> tuple[float, float, float, float]:
+    """Section 3.4: mv = ov - tv, its length and angle (atan2), from the logged legs (β, v, c).
+
+    ``shift`` adds the world displacement the protocol gave the agent's slot meanwhile.
+    """
+    ov_x = fv * ti * math.cos(alpha) + shift[0]
+    ov_y = fv * ti * math.sin(alpha) + shift[1]
+    tv_x = sum(v * c * math.cos(beta) for beta, v, c in legs)
+    tv_y = sum(v * c * math.sin(beta) for beta, v, c in legs)
+    mv_x, mv_y = ov_x - tv_x, ov_y - tv_y
+    return (mv_x, mv_y, math.hypot(mv_x, mv_y), math.atan2(mv_y, mv_x))
+
+
+@dataclass
+class Searcher:
+    """A free agent's search: its course and the strength of the last beacon it heard."""
+
+    course: float
+    last: float | None = None
+    hearing: bool = False
+
+
+@dataclass
+class Detour:
+    """A member's obstacle episode (section 3.4): what it stored, the legs it logged."""
+
+    start: float
+    alpha: float
+    fv: float
+    offset0: tuple[float, float]
+    pos: np.ndarray
+    legs: list[tuple[float, float, float]] = field(default_factory=list)
+    leg: tuple[float, float] | None = None  # the open leg's (β, v)
+    leg_start: float = 0.0
+    phase: str = "avoid"
+    theta: float = 0.0
+    remaining: float = 0.0
+
+    def logged(self, now: float) -> list[tuple[float, float, float]]:
+        """The closed legs and the open one up to now."""
+        if self.leg is None:
+            return list(self.legs)
+        return [*self.legs, (self.leg[0], self.leg[1], now - self.leg_start)]
+
+    def log(self, now: float, beta: float, v: float) -> None:
+        """Keep the open leg unless the heading turns past 5 degrees or the speed changes."""
+        if self.leg is not None:
+            turn = abs((beta - self.leg[0] + math.pi) % (2 * math.pi) - math.pi)
+            if (turn <= TURN_LOG or v == 0.0) and v == self.leg[1]:
+                return
+            self.legs.append((self.leg[0], self.leg[1], now - self.leg_start))
+        self.leg, self.leg_start = (beta, v), now
+
+
+class Spatial:
+    """The environment of the spatial mode: search, contact, beacons, detours, recovery."""
+
+    def __init__(self, model: FormationModel, params: SpatialParams, n_free: int) -> None:
+        self.model = model
+        self.p = params
+        self.margin = CLEARANCE * model.spacing
+        self.searchers: dict[FormationAgent, Searcher] = {}
+        self.detouring: list[FormationAgent] = []
+        self.departed_at: dict[FormationAgent, float] = {}
+        self.beacons = 0
+        self.episodes: list[dict[str, Any]] = []
+        self.lost_to_timeout = 0
+        self.rejoin_times: list[float] = []
+        self._next_beacon = 0.0
+        for _ in range(n_free):
+            self._spawn()
+        self._ticker = model.schedule_recurring(
+            self.tick, Schedule(interval=MOTION_DT, start=MOTION_DT)
+        )
+
+    def _spawn(self) -> None:
+        from model.agents import FormationAgent
+
+        model, half = self.model, self.p.workspace / 2.0
+        for _ in range(SPAWN_TRIES):
+            spot = model.rng.uniform(-half, half, size=2)
+            near_leader = math.hypot(*(spot - model.leader_agent.world_pos))
+            if clearance(self.p.obstacles, spot) >= self.margin and (
+                near_leader > self.p.contact_range
+            ):
+                break
+        else:
+            raise ValueError(
+                f"workspace {self.p.workspace!r}: the obstacles leave no room to scatter agents"
+            )
+        agent = FormationAgent(model, spot)
+        self.searchers[agent] = Searcher(float(model.rng.uniform(0.0, 2.0 * math.pi)))
+
+    # --- the state the model asks about ---------------------------------------------------
+    def idle(self) -> bool:
+        """No agent searching, no detour under way, no obstacle still ahead of the formation."""
+        return not self.searchers and not self.detouring and not self._obstacles_ahead()
+
+    def _obstacles_ahead(self) -> bool:
+        model = self.model
+        if model.formation_velocity <= 0 or not self.p.obstacles or not model.members:
+            return False
+        h = model.heading
+        rear = min(float(a.world_pos @ np.array(h)) for a in model.members)
+        return any(o.extent(h)[1] + self.margin >= rear for o in self.p.obstacles)
+
+    def horizon(self) -> float:
+        """A generous time by which every agent should have found the formation."""
+        p, model = self.p, self.model
+        search = (
+            40.0
+            * (p.workspace + p.beacon_range)
+            / (p.searching_velocity - model.formation_velocity)
+        )
+        passing = 0.0
+        if model.formation_velocity > 0 and p.obstacles:
+            far = max(o.extent(model.heading)[1] for o in p.obstacles)
+            passing = max(far, 0.0) / model.formation_velocity
+        return search + passing + 4.0 * p.recovery_timeout
+
+    def metrics(self) -> dict[str, Any]:
+        """avoidance_episodes, recovery_error_max, lost_to_timeout, rejoin_time, beacons."""
+        errors = [e["recovery_error"] for e in self.episodes if e["recovered"]]
+        return {
+            "avoidance_episodes": len(self.episodes) + len(self.detouring),
+            "recovery_error_max": max(errors) if errors else None,
+            "lost_to_timeout": self.lost_to_timeout,
+            "rejoin_time": max(self.rejoin_times) if self.rejoin_times else None,
+            "beacons": self.beacons,
+        }
+
+    def note_join(self, agent: FormationAgent) -> None:
+        """A join: if the agent had been lost to a timeout, how long it took to rejoin."""
+        left = self.departed_at.pop(agent, None)
+        if left is not None:
+            self.rejoin_times.append(self.model.time - left)
+
+    # --- the motion tick -------------------------------------------------------------------
+    def tick(self) -> None:
+        """One motion tick: beacons when due, free agents search, members ride or detour."""
+        model = self.model
+        if not self.searchers and not self.detouring and not self.p.obstacles:
+            return
+        model.sync_positions()
+        if self.searchers and model.time + 1e-9 >= self._next_beacon:
+            self._beacon_round()
+        while self._next_beacon <= model.time + 1e-9:
+            self._next_beacon += self.p.beacon_period
+        self._search()
+        if self.p.obstacles:
+            self._ride()
+        for agent in list(self.detouring):
+            self._detour_step(agent)
+
+    def _member_points(self) -> tuple[list[FormationAgent], np.ndarray]:
+        members = [a for a in self.model.members if a.SF is Status.IN_FORMATION]
+        return members, np.array([a.world_pos for a in members]).reshape(-1, 2)
+
+    def _beacon_round(self) -> None:
+        """Every member sends HELLO; each free agent compares the strongest with the last."""
+        model = self.model
+        members, points = self._member_points()
+        self.beacons += len(members)
+        for agent, s in self.searchers.items():
+            dist = np.hypot(*(points - agent.world_pos).T)
+            heard = dist[dist <= self.p.beacon_range]
+            if heard.size == 0:
+                s.hearing, s.last = False, None  # section 4.2.2: no HELLO, no move
+                continue
+            strength = 1.0 / (1.0 + (float(heard.min()) / model.spacing) ** 2)
+            if s.last is not None and strength <= s.last:
+                s.course += float(model.rng.uniform(0.5 * math.pi, 1.5 * math.pi))
+            s.hearing, s.last = True, strength
+
+    def _search(self) -> None:
+        """Free agents hearing a beacon move at sv; obstacles and other free agents deflect."""
+        step = self.p.searching_velocity * MOTION_DT
+        for agent, s in self.searchers.items():
+            if not s.hearing:
+                continue
+            pos = agent.world_pos
+            u = np.array([math.cos(s.course), math.sin(s.course)])
+            normal = self._free_block(agent, pos, pos + step * u)
+            if normal is not None:
+                t = np.array([-normal[1], normal[0]])
+                t = t if t @ u >= 0 else -t
+                s.course = math.atan2(t[1], t[0])
+                u = t
+                if self._free_block(agent, pos, pos + step * u) is not None:
+                    continue
+            agent.world_pos = pos + step * u
+            agent.position = agent.world_pos
+        members, points = self._member_points()
+        for agent in list(self.searchers):
+            if not members:
+                break
+            dist = np.hypot(*(points - agent.world_pos).T)
+            k = int(np.argmin(dist))
+            if dist[k] <= self.p.contact_range:
+                self._discover(agent, members[k])
+
+    def _free_block(
+        self, agent: FormationAgent, pos: np.ndarray, nxt: np.ndarray
+    ) -> np.ndarray | None:
+        """The outward normal of what blocks a free agent's step, or None if it is clear."""
+        obstacles = self.p.obstacles
+        gap = clearance(obstacles, nxt)
+        if gap < self.margin and gap < clearance(obstacles, pos):
+            return nearest(obstacles, pos).normal(pos)
+        for other in self.searchers:
+            if other is agent:
+                continue
+            q = other.world_pos
+            now, then = math.hypot(*(pos - q)), math.hypot(*(nxt - q))
+            if then < self.p.contact_range and then < now:
+                return (pos - q) / now if now > 0 else np.array([1.0, 0.0])
+        return None
+
+    def _discover(self, agent: FormationAgent, member: FormationAgent) -> None:
+        """Contact: the free agent starts the Discovered-agent negotiation (row b)."""
+        model = self.model
+        del self.searchers[agent]
+        agent.join_index = model._arrivals_made
+        agent.arrival_time = model.time
+        agent.met = chain_place(model, member)
+        model._arrivals_made += 1
+        cause = ("join", agent.join_index)
+        model.controller.fire(agent, Message(Signal.DISCOVERED, member, agent, cause))
+
+    # --- members and obstacles (section 3.4) ----------------------------------------------
+    def _slot_world(self, agent: FormationAgent, later: float = 0.0) -> np.ndarray:
+        model = self.model
+        origin = model.frame_origin() + model.formation_velocity * later * np.array(model.heading)
+        return to_world(agent.shown_offset(model.time), origin, agent.heading, model.spacing)
+
+    def _ride(self) -> None:
+        """A member whose slot runs into an obstacle starts a detour."""
+        obstacles = self.p.obstacles
+        for agent in self.model.members:
+            if agent.detour is not None or agent.SF is not Status.IN_FORMATION:
+                continue
+            here = self._slot_world(agent)
+            nxt = self._slot_world(agent, MOTION_DT)
+            gap = clearance(obstacles, nxt)
+            if gap < self.margin and gap <= clearance(obstacles, here):
+                self._start_detour(agent, here)
+
+    def _start_detour(self, agent: FormationAgent, here: np.ndarray) -> None:
+        model = self.model
+        hx, hy = model.heading
+        agent.detour = Detour(
+            start=model.time,
+            alpha=math.atan2(hy, hx),
+            fv=model.formation_velocity,
+            offset0=(agent.offset[0], agent.offset[1]),
+            pos=here.copy(),
+        )
+        agent.world_pos = here.copy()
+        self.detouring.append(agent)
+
+    def _shift(self, agent: FormationAgent) -> np.ndarray:
+        """The world displacement of the agent's slot by protocol moves since the detour began."""
+        model, d = self.model, agent.detour
+        dx, dy = agent.offset[0] - d.offset0[0], agent.offset[1] - d.offset0[1]
+        rx, ry = right_vector(agent.heading)
+        hx, hy = agent.heading
+        return model.spacing * np.array([dx * rx + dy * hx, dx * ry + dy * hy])
+
+    def _detour_step(self, agent: FormationAgent) -> None:
+        """Avoid (bug-style boundary following towards the slot), then recover by mv."""
+        model, d, obstacles = self.model, agent.detour, self.p.obstacles
+        now, sv = model.time, self.p.searching_velocity
+        mv_x, mv_y, length, theta = recovery_vector(
+            d.fv, d.alpha, now - d.start, d.logged(now), self._shift(agent)
+        )
+        mv = np.array([mv_x, mv_y])
+        if d.phase == "avoid":
+            if now - d.start > self.p.recovery_timeout:
+                if len(model.members) > 1 and quiet(model):
+                    self._time_out(agent)
+                    return
+            elif d.leg is not None and segment_clear(obstacles, d.pos, d.pos + mv, self.margin):
+                d.phase, d.theta, d.remaining = "recover", theta, length
+        if d.phase == "recover":
+            move = min(sv * MOTION_DT, d.remaining)
+            u = np.array([math.cos(d.theta), math.sin(d.theta)])
+            if segment_clear(obstacles, d.pos, d.pos + move * u, self.margin):
+                self._go(agent, now, u, move)
+                d.remaining -= move
+                if d.remaining <= 1e-9:
+                    self._finish(agent)
+                return
+            d.phase = "avoid"
+        u = mv / length if length > 1e-12 else np.array([math.cos(d.alpha), math.sin(d.alpha)])
+        move = min(sv * MOTION_DT, length)
+        nxt = d.pos + move * u
+        gap = clearance(obstacles, nxt)
+        if gap < self.margin and gap < clearance(obstacles, d.pos):
+            n = nearest(obstacles, d.pos).normal(d.pos)
+            if clearance(obstacles, d.pos) < self.margin and n @ u < 0:
+                u = n  # pushed onto the obstacle by a protocol move: step out first
+            else:
+                t = np.array([-n[1], n[0]])
+                t = t if t @ u >= 0 else -t
+                if t @ u < HOLD:
+                    self._go(agent, now, u, 0.0)
+                    return
+                u = t
+            move = sv * MOTION_DT
+        self._go(agent, now, u, move)
+
+    def _go(self, agent: FormationAgent, now: float, u: np.ndarray, move: float) -> None:
+        """Move a detouring agent and log the leg (heading β, speed v) as section 3.4 does."""
+        d = agent.detour
+        v = move / MOTION_DT
+        beta = math.atan2(u[1], u[0]) if move > 0 else (d.leg[0] if d.leg else d.alpha)
+        d.log(now, beta, v)
+        d.pos = d.pos + move * u
+        agent.world_pos = d.pos.copy()
+        agent.position = agent.world_pos
+
+    def _finish(self, agent: FormationAgent) -> None:
+        """The recovery leg is done: measure the error, then align on the slot (section 4.2.1)."""
+        model, d = self.model, agent.detour
+        now = model.time + MOTION_DT  # the last leg ends at the end of this tick
+        error = math.hypot(*(d.pos - self._slot_world(agent, MOTION_DT))) / model.spacing
+        self.episodes.append(
+            {
+                "agent": agent.unique_id,
+                "start": d.start,
+                "end": now,
+                "legs": len(d.logged(now)),
+                "recovered": True,
+                "recovery_error": error,
+            }
+        )
+        agent.detour = None
+        self.detouring.remove(agent)
+
+    def _time_out(self, agent: FormationAgent) -> None:
+        """Past the timeout: the member leaves the chain and searches as a free agent."""
+        model, d = self.model, agent.detour
+        agent.world_pos = d.pos.copy()
+        model.member_departs(agent)
+        self.episodes.append(
+            {
+                "agent": agent.unique_id,
+                "start": d.start,
+                "end": model.time,
+                "legs": len(d.logged(model.time)),
+                "recovered": False,
+                "recovery_error": None,
+            }
+        )
+        agent.detour = None
+        agent.position = agent.world_pos
+        self.detouring.remove(agent)
+        self.lost_to_timeout += 1
+        self.departed_at[agent] = model.time
+        course = float(model.rng.uniform(0.0, 2.0 * math.pi))
+        self.searchers[agent] = Searcher(course)
