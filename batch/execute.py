@@ -29,6 +29,13 @@ METRIC_COLUMNS = (
     "time_to_rest",
     "shape_error_max",
     "shape_error_mean",
+    # spatial mode (docs/protocol.md section 10); zero / null in scripted runs
+    "departures",
+    "avoidance_episodes",
+    "recovery_error_max",
+    "lost_to_timeout",
+    "rejoin_time",
+    "beacons",
 )
 
 
@@ -37,7 +44,7 @@ def _param_columns(spec: RunSpec) -> dict[str, Any]:
     for key, value in spec.params:
         if key == "switches":
             out[key] = ",".join(value)
-        elif key == "heading":
+        elif key in ("heading", "obstacles"):
             out[key] = json.dumps(list(value))
         else:
             out[key] = value

@@ -102,6 +102,8 @@ class Sweep:
         keys = list(self.grid)
         for combo in itertools.product(*(self.grid[k] for k in keys)):
             params = {**DEFAULTS, **dict(zip(keys, combo, strict=True))}
+            if params["mode"] == "spatial" and "arrival" not in self.grid:
+                params["arrival"] = None  # free agents find the formation themselves
             frozen = tuple((k, _freeze(params[k])) for k in PARAMETER_KEYS)
             for seed in self.seeds:
                 yield RunSpec(frozen, seed, self.max_time, self.time_limit)
@@ -167,6 +169,10 @@ def parse_sweep(text: str, name: str = "sweep") -> Sweep:
         where = f"{name}: parameters.{key}"
         if key == "switches":
             values: list[Any] = _expand_switches(value, where)
+        elif key == "obstacles":
+            # a list of obstacle sets; a list of obstacles alone is one set
+            many = isinstance(value, list) and value and all(isinstance(v, list) for v in value)
+            values = value if many else [value]
         elif key == "heading":
             values = [tuple(value)] if value and not isinstance(value[0], list) else value
             values = [tuple(v) for v in values]

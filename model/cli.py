@@ -106,8 +106,21 @@ def summary_lines(snapshot: dict[str, Any]) -> list[str]:
         f"messages    {m['messages_total']} total, busiest agent {m['max_messages_per_agent']}",
         f"by signal   {signals}",
         f"shape error max {'n/a' if err is None else f'{err:.3g}'} d",
+        *(
+            [
+                f"spatial     {m['beacons']} beacons, {m['avoidance_episodes']} detours, "
+                f"{m['lost_to_timeout']} lost to timeouts, recovery error max "
+                f"{_shown(m['recovery_error_max'])} d, rejoin time {_shown(m['rejoin_time'])}"
+            ]
+            if m.get("beacons")
+            else []
+        ),
         "invariants  " + ("all hold" if not problems else "; ".join(problems)),
     ]
+
+
+def _shown(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.3g}"
 
 
 def check_output_path(path: Path | None, flag: str) -> None:

@@ -108,5 +108,4 @@ def _make_free(model: FormationModel, agent: FormationAgent) -> None:
     agent.left_count = agent.right_count = 0
     agent.last_counted_join = -1
     model.members.remove(agent)
-    record = model.joins.pop(agent.join_index, None)
-    model.departures.append({"time": model.time, "join": record})
+    model.departures.append({"time": model.time, "agent": agent.unique_id})

@@ -72,6 +72,9 @@ def violations(snapshot: dict[str, Any], tolerance: float = TOLERANCE) -> list[s
     if free:
         found.append(f"5: agents {free} never joined")
     joins = snapshot.get("metrics", {}).get("joins")
-    if joins is not None and joins != len(members) - 1:
-        found.append(f"5: {joins} joins recorded for {len(members)} members")
+    departures = snapshot.get("metrics", {}).get("departures", 0)
+    if joins is not None and joins - departures != len(members) - 1:
+        found.append(
+            f"5: {joins} joins and {departures} departures recorded for {len(members)} members"
+        )
     return found

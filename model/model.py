@@ -564,6 +564,7 @@ class FormationModel(Model):
         joins = [{**self.joins[k], "messages": by_cause[("join", k)]} for k in sorted(self.joins)]
         snap["metrics"] = {
             "joins": len(joins),
+            "departures": len(self.departures),
             "joins_left": sum(1 for j in joins if j["side"] == "left"),
             "joins_right": sum(1 for j in joins if j["side"] == "right"),
             "balance_maneuvers": self.balance_maneuvers,

@@ -25,6 +25,16 @@ SCENARIO_KEYS = (
     "latency_model",
     "spacing",
     "timed_moves",
+    # spatial mode (docs/protocol.md section 10)
+    "mode",
+    "n_agents",
+    "searching_velocity",
+    "beacon_period",
+    "beacon_range",
+    "workspace",
+    "contact_range",
+    "obstacles",
+    "recovery_timeout",
 )
 
 
@@ -197,10 +207,16 @@ def read_scenario(source: Mapping[str, Any] | str | Path) -> dict[str, Any]:
         raise ValueError(
             f"{where}: unknown key {unknown[0]!r}; allowed: {', '.join(SCENARIO_KEYS)}"
         )
-    if "events" not in data:
+    spatial = data.get("mode") == "spatial"
+    if "events" not in data and not spatial:
         raise ValueError(f"{where}: missing key 'events' (a list of arrive/switch events)")
+    if spatial and "events" in data:
+        raise ValueError(f"{where}: 'events' with mode 'spatial': free agents find the formation")
+    if "n_agents" in data and not spatial:
+        raise ValueError(f"{where}: 'n_agents' needs mode 'spatial' (else the events say who)")
     kwargs = {k: v for k, v in data.items() if k != "description"}
-    kwargs["events"] = parse_events(data["events"], f"{where} events")
+    if not spatial:
+        kwargs["events"] = parse_events(data["events"], f"{where} events")
     if "heading" in kwargs and isinstance(kwargs["heading"], list):
         kwargs["heading"] = tuple(kwargs["heading"])
     return kwargs

@@ -237,6 +237,8 @@ class Spatial:
             self._beacon_round()
         while self._next_beacon <= model.time + 1e-9:
             self._next_beacon += self.p.beacon_period
+        if self.searchers or self.detouring:
+            model.note_motion(model.time + MOTION_DT)
         self._search()
         if self.p.obstacles:
             self._ride()
