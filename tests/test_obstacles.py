@@ -1,0 +1,198 @@
+"""Obstacles (section 3.4): the recovery vector on hand-computed paths, the leg log, the
+obstacle geometry, members that detour and recover their slots, and members lost to the
+timeout that rejoin as free agents; every such run ends at rest and valid."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from model import FormationModel, invariants
+from model.obstacles import clearance, parse_obstacles, segment_clear
+from model.spatial import Detour, recovery_vector
+from model.state import Status
+
+ROOT = Path(__file__).resolve().parents[1]
+OBSTACLE = ROOT / "scenarios" / "obstacle.json"
+
+
+# --- the recovery vector, by hand ------------------------------------------------------
+def test_recovery_vector_on_a_hand_computed_detour_needs_atan2():
+    # north at fv = 1 for ti = 4: ov = (0, 4); legs east 1 then north 3: tv = (1, 3)
+    mv_x, mv_y, length, theta = recovery_vector(
+        1.0, math.pi / 2, 4.0, [(0.0, 1.0, 1.0), (math.pi / 2, 1.0, 3.0)]
+    )
+    assert (mv_x, mv_y) == pytest.approx((-1.0, 1.0))
+    assert length == pytest.approx(math.sqrt(2.0))
+    assert theta == pytest.approx(3 * math.pi / 4)  # arctan(mv_y / mv_x) would say -45 degrees
+
+
+def test_recovery_vector_with_speeds_and_a_protocol_shift():
+    # west 2 for 1, north 2 for 2: tv = (-2, 4); ov = (0, 3) + shift (1, 0) = (1, 3)
+    mv_x, mv_y, length, theta = recovery_vector(
+        1.0, math.pi / 2, 3.0, [(math.pi, 2.0, 1.0), (math.pi / 2, 2.0, 2.0)], shift=(1.0, 0.0)
+    )
+    assert (mv_x, mv_y) == pytest.approx((3.0, -1.0))
+    assert length == pytest.approx(math.sqrt(10.0))
+    assert theta == pytest.approx(math.atan2(-1.0, 3.0))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    fv=st.floats(0.01, 5.0),
+    alpha=st.floats(-math.pi, math.pi),
+    ti=st.floats(0.0, 100.0),
+    splits=st.lists(st.floats(0.01, 1.0), min_size=1, max_size=6),
+)
+def test_a_path_that_kept_the_formation_course_needs_no_recovery(fv, alpha, ti, splits):
+    total = sum(splits)
+    legs = [(alpha, fv, ti * s / total) for s in splits]
+    _, _, length, _ = recovery_vector(fv, alpha, ti, legs)
+    assert length == pytest.approx(0.0, abs=1e-6 * (1 + fv * ti))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    legs=st.lists(
+        st.tuples(st.floats(-math.pi, math.pi), st.floats(0.0, 3.0), st.floats(0.0, 10.0)),
+        max_size=8,
+    ),
+    ti=st.floats(0.0, 50.0),
+)
+def test_moving_by_mv_from_the_end_of_the_legs_lands_where_the_slot_went(legs, ti):
+    _, _, length, theta = recovery_vector(0.5, 0.3, ti, legs)
+    end = np.sum([[v * c * math.cos(b), v * c * math.sin(b)] for b, v, c in legs], axis=0)
+    landed = end + length * np.array([math.cos(theta), math.sin(theta)])
+    target = 0.5 * ti * np.array([math.cos(0.3), math.sin(0.3)])
+    assert landed == pytest.approx(target, abs=1e-6 * (1 + ti + float(np.abs(end).sum())))
+
+
+def test_the_log_opens_a_leg_only_past_5_degrees_or_at_a_new_speed():
+    d = Detour(start=0.0, alpha=0.0, fv=0.1, offset0=(0.0, 0.0), pos=np.zeros(2))
+    d.log(0.0, 0.0, 1.0)
+    d.log(1.0, math.radians(4.0), 1.0)  # within 5 degrees: the same leg
+    d.log(2.0, math.radians(10.0), 1.0)  # past 5 degrees of the leg's beta: a new leg
+    d.log(3.0, math.radians(10.0), 0.5)  # a new speed: a new leg
+    flat = [x for leg in d.logged(4.0) for x in leg]
+    ten = math.radians(10.0)
+    assert flat == pytest.approx([0.0, 1.0, 2.0, ten, 1.0, 1.0, ten, 0.5, 1.0])
+
+
+# --- geometry and input ----------------------------------------------------------------
+def test_signed_distances_of_circles_and_rectangles():
+    circle, rect = parse_obstacles([{"circle": [0, 0, 1]}, {"rect": [2, -1, 4, 1]}])
+    assert circle.distance(np.array([3.0, 4.0])) == pytest.approx(4.0)
+    assert circle.distance(np.array([0.0, 0.5])) == pytest.approx(-0.5)
+    assert rect.distance(np.array([3.0, 3.0])) == pytest.approx(2.0)
+    assert rect.distance(np.array([5.0, 2.0])) == pytest.approx(math.sqrt(2.0))
+    assert rect.distance(np.array([3.0, 0.0])) == pytest.approx(-1.0)
+    assert rect.normal(np.array([3.0, 5.0])) == pytest.approx([0.0, 1.0])
+    both = (circle, rect)
+    assert clearance(both, np.array([1.5, 0.0])) == pytest.approx(0.5)
+    assert not segment_clear(both, np.array([-5.0, 0.0]), np.array([5.0, 0.0]), 0.1)
+    assert segment_clear(both, np.array([-5.0, 3.0]), np.array([5.0, 3.0]), 0.1)
+
+
+@pytest.mark.parametrize(
+    ("value", "named"),
+    [
+        ("circle", "obstacles 'circle'"),
+        ([{"circle": [0, 0]}], "obstacles[0].circle [0, 0]: expected 3 finite numbers"),
+        ([{"circle": [0, 0, -1]}], "radius -1"),
+        ([{"rect": [1, 0, 0, 1]}], "expected x0 < x1 and y0 < y1"),
+        ([{"circle": [0, 0, 1], "rect": [0, 0, 1, 1]}], "obstacles[0]"),
+        ([{"rect": [0, 0, 1, True]}], "expected 4 finite numbers"),
+    ],
+)
+def test_bad_obstacles_are_one_line_naming_the_value(value, named):
+    with pytest.raises(ValueError) as info:
+        FormationModel(obstacles=value)
+    assert named in str(info.value) and "\n" not in str(info.value)
+
+
+# --- runs with obstacles -----------------------------------------------------------------
+def _run_sampling(model: FormationModel) -> tuple[dict, float]:
+    """Run to rest; the least clearance any in-formation, not newly placed agent kept."""
+    least = math.inf
+    obstacles = model.spatial.p.obstacles
+    while model.running and model.time < model.default_max_time():
+        model.step()
+        model.sync_positions()
+        for a in model.agents:
+            if a.SF is Status.FREE or a.detour is not None:
+                least = min(least, clearance(obstacles, a.world_pos))
+    return model.snapshot(), least
+
+
+def test_members_behind_an_obstacle_recover_their_slots():
+    for seed in range(3):
+        model = FormationModel.from_scenario(OBSTACLE, rng=seed)
+        snap, least = _run_sampling(model)
+        m = snap["metrics"]
+        assert invariants.violations(snap) == [], seed
+        assert m["avoidance_episodes"] >= 1 and m["lost_to_timeout"] == 0
+        episodes = model.spatial.episodes
+        assert all(e["recovered"] for e in episodes)
+        assert any(e["legs"] > 1 for e in episodes)  # they did turn away from the course
+        assert m["recovery_error_max"] < 0.5
+        assert least >= 0.0  # no detouring or free agent ever inside an obstacle
+
+
+def test_a_member_blocked_past_the_timeout_rejoins_as_a_free_agent():
+    model = FormationModel.from_scenario(OBSTACLE, rng=0, recovery_timeout=10.0)
+    snap, _ = _run_sampling(model)
+    m = snap["metrics"]
+    assert invariants.violations(snap) == []
+    assert m["lost_to_timeout"] >= 1 and m["departures"] == m["lost_to_timeout"]
+    assert m["rejoin_time"] is not None and m["rejoin_time"] > 0
+    assert m["joins"] - m["departures"] == len(snap["agents"]) - 1
+    lost = [e for e in model.spatial.episodes if not e["recovered"]]
+    assert len(lost) == m["lost_to_timeout"]
+    assert all(e["end"] - e["start"] > 10.0 for e in lost)
+
+
+def test_the_initial_leader_lost_to_the_timeout_hands_the_lead_on():
+    # a circle right on the meeting point's path: the leader's own slot runs into it
+    model = FormationModel(
+        mode="spatial",
+        n_agents=5,
+        formation_velocity=0.1,
+        obstacles=[{"circle": [0.0, 4.0, 1.0]}],
+        recovery_timeout=5.0,
+        rng=2,
+    )
+    first = model.leader_agent
+    snap = model.run_to_rest()
+    assert invariants.violations(snap) == []
+    assert first.unique_id in {e["agent"] for e in model.spatial.episodes if not e["recovered"]}
+    assert first.SF is Status.IN_FORMATION  # it found the formation again
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    x=st.floats(-4.0, 4.0),
+    y=st.floats(6.0, 14.0),
+    r=st.floats(0.5, 2.5),
+    rect=st.booleans(),
+    timeout=st.sampled_from([8.0, 60.0]),
+)
+def test_runs_through_an_obstacle_end_at_rest_and_valid(seed, x, y, r, rect, timeout):
+    shape = {"rect": [x - r, y - r / 2, x + r, y + r / 2]} if rect else {"circle": [x, y, r]}
+    model = FormationModel(
+        mode="spatial",
+        n_agents=7,
+        formation_velocity=0.1,
+        obstacles=[shape],
+        recovery_timeout=timeout,
+        rng=seed,
+    )
+    snap = model.run_to_rest()
+    assert invariants.violations(snap) == []
+    m = snap["metrics"]
+    assert m["joins"] - m["departures"] == 6
