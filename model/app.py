@@ -6,6 +6,8 @@ Run: ``.venv/bin/solara run model.app --host 127.0.0.1 --port 8765 --no-open``
 
 from __future__ import annotations
 
+from typing import Any
+
 import solara
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
@@ -15,6 +17,16 @@ from mesa.visualization.utils import update_counter
 from model.draw import draw_formation, legend_handles
 from model.model import FormationModel
 from model.scenario import ARRIVAL_POLICIES, FORMATIONS
+from model.spatial import MODES
+
+
+class ViewModel(FormationModel):
+    """FormationModel for the view: in spatial mode the arrival controls do not apply."""
+
+    def __init__(self, mode: str = "scripted", arrival: str = "random", **kwargs: Any) -> None:
+        if mode == "spatial":
+            kwargs.pop("arrival_interval", None)
+        super().__init__(mode=mode, arrival=None if mode == "spatial" else arrival, **kwargs)
 
 
 def messages_in_flight(model: FormationModel) -> list[tuple[float, float]]:
@@ -105,6 +117,13 @@ model_params = {
         "label": "arrival policy",
     },
     "arrival_interval": Slider("arrival interval", 20.0, 0.0, 60.0, 1.0),
+    "mode": {
+        "type": "Select",
+        "value": "scripted",
+        "values": list(MODES),
+        "label": "mode (spatial: agents search the workspace)",
+    },
+    "formation_velocity": Slider("formation velocity", 0.0, 0.0, 0.5, 0.05),
     "latency": Slider("latency", 1.0, 0.2, 5.0, 0.1),
     "rng": Slider("seed", 0, 0, 99, 1),
 }
@@ -114,7 +133,7 @@ plots = make_plot_component(
 )  # (component, page)
 
 page = SolaraViz(
-    FormationModel(n_agents=11, rng=0),
+    ViewModel(n_agents=11, rng=0),
     components=[(FormationView, 0), (Controls, 0), plots],
     model_params=model_params,
     name="Self-organizing formation",

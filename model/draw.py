@@ -14,6 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Rectangle
 
 #: One colour per role, used by every picture of the project (colour-blind safe).
 ROLE_COLOURS = {
@@ -22,6 +23,7 @@ ROLE_COLOURS = {
     "left_follower": "#E69F00",
     "free": "#9E9E9E",
 }
+OBSTACLE_COLOUR = "#D9CBB0"
 ROLE_LABELS = {
     "leader": "leader",
     "right_follower": "right follower",
@@ -52,6 +54,7 @@ def draw_formation(ax: Axes, snapshot: dict[str, Any], title: str | None = None)
                 linewidths=0.8,
                 zorder=3,
             )
+    draw_obstacles(ax, snapshot.get("obstacles", ()), d)
     leaders = [a for a in agents.values() if a["role"] == "leader"]
     if leaders:
         lx, ly = leaders[0]["pos"][0] / d, leaders[0]["pos"][1] / d
@@ -71,6 +74,23 @@ def draw_formation(ax: Axes, snapshot: dict[str, Any], title: str | None = None)
     ax.grid(True, color="#EEEEEE", zorder=0)
     if title:
         ax.set_title(title, fontsize=10)
+
+
+def draw_obstacles(ax: Axes, obstacles: Sequence[dict[str, list[float]]], d: float) -> None:
+    """Draw the snapshot's obstacles (circles and rectangles) in units of d."""
+    for obstacle in obstacles:
+        kind, v = next(iter(obstacle.items()))
+        if kind == "circle":
+            x, y, r = (c / d for c in v)
+            patch = Circle((x, y), r)
+            corners = [(x - r, y - r), (x + r, y + r)]
+        else:
+            x0, y0, x1, y1 = (c / d for c in v)
+            patch = Rectangle((x0, y0), x1 - x0, y1 - y0)
+            corners = [(x0, y0), (x1, y1)]
+        patch.set(facecolor=OBSTACLE_COLOUR, edgecolor="#555555", zorder=0.5)
+        ax.add_patch(patch)
+        ax.update_datalim(corners)
 
 
 def legend_handles() -> list[Line2D]:

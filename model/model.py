@@ -579,4 +579,6 @@ class FormationModel(Model):
             **(SPATIAL_METRICS if self.spatial is None else self.spatial.metrics()),
         }
         snap["joins"] = joins
+        if self.spatial is not None and self.spatial.p.obstacles:
+            snap["obstacles"] = [o.to_json() for o in self.spatial.p.obstacles]
         return snap

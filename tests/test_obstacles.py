@@ -196,3 +196,17 @@ def test_runs_through_an_obstacle_end_at_rest_and_valid(seed, x, y, r, rect, tim
     assert invariants.violations(snap) == []
     m = snap["metrics"]
     assert m["joins"] - m["departures"] == 6
+
+
+def test_obstacles_are_in_the_snapshot_and_drawn(tmp_path):
+    from PIL import Image
+
+    from model.draw import OBSTACLE_COLOUR, draw_panels
+
+    snap = FormationModel.from_scenario(OBSTACLE, rng=1).run_to_rest()
+    assert snap["obstacles"] == [{"circle": [0.5, 14.0, 1.5]}, {"rect": [-6.0, 22.0, -2.5, 24.0]}]
+    draw_panels([("obstacles", snap)], tmp_path / "o.png")
+    want = tuple(int(OBSTACLE_COLOUR[i : i + 2], 16) for i in (1, 3, 5))
+    with Image.open(tmp_path / "o.png") as image:
+        colours = image.convert("RGB").getcolors(maxcolors=1 << 20)
+    assert sum(n for n, c in colours if c == want) > 500
