@@ -33,13 +33,31 @@ def chain_sides(model: FormationModel) -> tuple[list[FormationAgent], list[Forma
 
 
 def chain_place(model: FormationModel, member: FormationAgent) -> tuple[str, int]:
-    """A member's side (leader, left, right) and index from the leader; ("unknown", -1) if off."""
-    if member is model.leader_agent:
+    """A member's side (leader, left, right) and hops to the leader; ("unknown", -1) if none.
+
+    Walks inwards from the member; a newcomer still being spliced in on the way counts as a
+    hop (its inner member is the one splicing it in). Unknown while the leader role is in transit.
+    """
+    if member.is_leader:
         return ("leader", 0)
-    left, right = chain_sides(model)
-    for side, members in (("left", left), ("right", right)):
-        if member in members:
-            return (side, members.index(member) + 1)
+    side = "left" if member.A is Alignment.LEFT else "right"
+    previous, current, hops = None, member, 0
+    while current is not None and hops <= len(model.members):
+        if current.is_leader:
+            return (side, hops)
+        if current.SF is Status.FREE:
+            nxt = next(
+                (
+                    m
+                    for m in model.members
+                    if m is not previous
+                    and (m.busy_with is current or current in (m.left_n, m.right_n))
+                ),
+                None,
+            )
+        else:
+            nxt = current.neighbour(current.inward_side)
+        previous, current, hops = current, nxt, hops + 1
     return ("unknown", -1)
 
 
