@@ -30,7 +30,7 @@ MODES = ("scripted", "spatial")
 MOTION_DT = 0.25  # the motion tick: free and detouring agents move every dt time units
 TURN_LOG = math.radians(5.0)  # section 3.4: a heading change beyond 5 degrees starts a new leg
 CLEARANCE = 0.25  # distance kept from obstacles, in units of d
-HOLD = 0.05  # a detour holds still when no way along the boundary gets this much closer
+TIE = 0.05  # when neither way round gets this much closer, the side is drawn at random
 SPAWN_TRIES = 1000
 
 
@@ -124,6 +124,7 @@ class Detour:
     leg: tuple[float, float] | None = None  # the open leg's (β, v)
     leg_start: float = 0.0
     phase: str = "avoid"
+    turn: int = 0  # +1 / -1: the way round the obstacle while following its boundary
     theta: float = 0.0
     remaining: float = 0.0
 
@@ -394,12 +395,16 @@ class Spatial:
                 u = n  # pushed onto the obstacle by a protocol move: step out first
             else:
                 t = np.array([-n[1], n[0]])
-                t = t if t @ u >= 0 else -t
-                if t @ u < HOLD:
-                    self._go(agent, now, u, 0.0)
-                    return
-                u = t
+                if d.turn == 0:  # the way round, kept while the boundary is followed
+                    dot = float(t @ u)
+                    if abs(dot) >= TIE:
+                        d.turn = 1 if dot > 0 else -1
+                    else:
+                        d.turn = 1 if model.rng.random() < 0.5 else -1
+                u = d.turn * t
             move = sv * MOTION_DT
+        else:
+            d.turn = 0
         self._go(agent, now, u, move)
 
     def _go(self, agent: FormationAgent, now: float, u: np.ndarray, move: float) -> None:
@@ -423,6 +428,7 @@ class Spatial:
                 "start": d.start,
                 "end": now,
                 "legs": len(d.logged(now)),
+                "log": d.logged(now),
                 "recovered": True,
                 "recovery_error": error,
             }
@@ -441,6 +447,7 @@ class Spatial:
                 "start": d.start,
                 "end": model.time,
                 "legs": len(d.logged(model.time)),
+                "log": d.logged(model.time),
                 "recovered": False,
                 "recovery_error": None,
             }
