@@ -411,6 +411,7 @@ class FormationModel(Model):
         A stub without messages (model/departure.py), to be wired to the graceful leave.
         """
         leave_chain(self, agent)
+        self.running = True
 
     def note_new_leader(self, agent: FormationAgent) -> None:
         """An agent has taken the leader role."""

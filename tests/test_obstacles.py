@@ -210,3 +210,32 @@ def test_obstacles_are_in_the_snapshot_and_drawn(tmp_path):
     with Image.open(tmp_path / "o.png") as image:
         colours = image.convert("RGB").getcolors(maxcolors=1 << 20)
     assert sum(n for n, c in colours if c == want) > 500
+
+
+@pytest.mark.parametrize("who", ["leader", "inner_right", "end_left"])
+def test_member_departs_closes_the_shape_around_the_gap(who):
+    model = FormationModel(n_agents=8, arrival="alternate_ends", sequential=True, rng=0)
+    model.run_to_rest()
+    leader = model.leader_agent
+    agent = {
+        "leader": leader,
+        "inner_right": leader.right_n,
+        "end_left": model.resolve(model_selector("left_end")),
+    }[who]
+    model.member_departs(agent)
+    while model.running:  # a balance may follow; the departed agent stays free
+        model.step()
+    snap = model.snapshot()
+    assert agent.SF is Status.FREE and agent not in model.members
+    assert snap["metrics"]["departures"] == 1
+    others = {**snap, "agents": [a for a in snap["agents"] if a["id"] != agent.unique_id]}
+    others["at_rest"] = model.quiescent() and model.stalled_agents() == [agent]
+    assert invariants.violations(others) == []
+    assert len(model.members) == 7
+
+
+def model_selector(name: str):
+    """A member selector by name."""
+    from model.scenario import parse_selector
+
+    return parse_selector(name, "test")
