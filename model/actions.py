@@ -428,6 +428,96 @@ def act_link(ctx: Context) -> None:
     agent.pending_side = None
 
 
+# --- failures, graceful leave and heal (docs/protocol.md section 11) -------------------------
+def act_depart(ctx: Context) -> None:
+    """Leave the formation: tell both neighbours who is beyond, then drop every link."""
+    agent = ctx.agent
+    notice = Payload(ln=agent.left_n, rn=agent.right_n)
+    ctx.targets["was_left"], ctx.targets["was_right"] = agent.left_n, agent.right_n
+    ctx.payload_for["was_left"] = ctx.payload_for["was_right"] = notice
+    agent.left_n = agent.right_n = None
+
+
+def act_discount(ctx: Context) -> None:
+    """The leader counts a member lost on one side (a column keeps only the parity)."""
+    agent, msg = ctx.agent, ctx.msg
+    side = msg.payload.side if msg.signal is Signal.LOST else agent.side_of(msg.sender)
+    if agent.F is Formation.COLUMN:
+        set_counts(agent, 0 if agent.B is Balance.SEMI_BALANCED else 1)
+    else:
+        diff = agent.left_count - agent.right_count + (-1 if side == LEFT else 1)
+        set_counts(agent, diff)
+
+
+def act_bridge(ctx: Context) -> None:
+    """Relink past the gone neighbour to the member beyond it (from its last beacon or notice)."""
+    agent, pay = ctx.agent, ctx.msg.payload
+    side = agent.side_of(ctx.msg.sender)
+    beyond = pay.rn if side == RIGHT else pay.ln
+    agent.set_neighbour(side, beyond)
+    ctx.targets["bridge"] = beyond
+    ctx.payload_for["bridge"] = Payload(c=0 if agent.is_leader else 1)
+
+
+def act_lost(ctx: Context) -> None:
+    """Name the side that lost a member for the Lost sent inwards."""
+    ctx.payload_for["inward"] = Payload(side=str(ctx.agent.A))
+
+
+def act_shift_in(ctx: Context) -> None:
+    """Shift one slot inwards, into the place the member ahead vacated."""
+    agent = ctx.agent
+    if agent.F is Formation.COLUMN:
+        agent.move_by(0.0, 1.0)
+        return
+    dx = -1.0 if agent.A is Alignment.RIGHT else 1.0
+    agent.move_by(dx, 1.0 if agent.F is Formation.WEDGE else 0.0)
+
+
+def act_link_in(ctx: Context) -> None:
+    """Store the sender as the neighbour towards the leader."""
+    agent = ctx.agent
+    agent.set_neighbour(agent.inward_side, ctx.msg.sender)
+
+
+def act_take_over(ctx: Context) -> None:
+    """Take the gone leader's role: link to its other first follower, count both sides anew."""
+    agent, pay = ctx.agent, ctx.msg.payload
+    inward = agent.inward_side
+    other = pay.ln if inward == LEFT else pay.rn
+    outward = agent.neighbour(agent.outward_side)
+    agent.set_neighbour(inward, other)
+    ctx.targets["crown"] = other
+    ctx.targets["close"] = outward
+    ctx.payload_for["crown"] = Payload()
+    ctx.payload_for["close"] = Payload(c=0)
+    agent.census = {}
+    for side in (LEFT, RIGHT):
+        first = agent.neighbour(side)
+        if first is not None:
+            agent.census[side] = None
+            ctx.targets["census_" + side] = first
+            ctx.payload_for["census_" + side] = Payload(c=0, side=side, address=agent)
+    set_counts(agent, 0)
+    ctx.model.failures.note_takeover(agent)
+
+
+def act_census_end(ctx: Context) -> None:
+    """The end of a side: answer the census straight to the new leader."""
+    ctx.targets["taker"] = ctx.msg.payload.address
+
+
+def act_tally(ctx: Context) -> None:
+    """Store one side's census; with both in, set the counters from the true sides."""
+    agent, pay = ctx.agent, ctx.msg.payload
+    agent.census[pay.side] = pay.c
+    if any(v is None for v in agent.census.values()):
+        return
+    left, right = agent.census.get(LEFT, 0), agent.census.get(RIGHT, 0)
+    agent.census = {}
+    set_counts(agent, (left + right) % 2 if agent.F is Formation.COLUMN else left - right)
+
+
 ACTIONS: dict[str, Callable[[Context], None]] = {
     "F": act_f,
     "F2": act_f2,
@@ -481,6 +571,15 @@ ACTIONS: dict[str, Callable[[Context], None]] = {
     "UNZIP:leader": act_unzip_leader,
     "UNZIP": act_unzip,
     "LINK": act_link,
+    "DEPART": act_depart,
+    "DISCOUNT": act_discount,
+    "BRIDGE": act_bridge,
+    "LOST": act_lost,
+    "SHIFT_IN": act_shift_in,
+    "LINK_IN": act_link_in,
+    "TAKE_OVER": act_take_over,
+    "CENSUS_END": act_census_end,
+    "TALLY": act_tally,
 }
 
 
@@ -512,4 +611,9 @@ PREDICATES: dict[str, Predicate] = {
     "target_wedge": _target(Formation.WEDGE),
     "target_line": _target(Formation.LINE),
     "target_column": _target(Formation.COLUMN),
+    "gone_is_neighbour": lambda agent, msg: agent.side_of(msg.sender) is not None,
+    "gone_outward": lambda agent, msg: agent.side_of(msg.sender) == agent.outward_side,
+    "gone_inward": lambda agent, msg: agent.side_of(msg.sender) == agent.inward_side,
+    "gone_had_right": lambda agent, msg: msg.payload.rn is not None,
+    "from_leader": lambda agent, msg: msg.payload.c == 0,
 }

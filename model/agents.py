@@ -63,6 +63,7 @@ class FormationAgent(ContinuousSpaceAgent):
         self.pending_side: str | None = None
         self.pending_sends: list[Message] = []
         self.last_counted_join = -1
+        self.census: dict[str, int | None] = {}  # a new leader's side counts still due (heal)
         # Where the agent is: a frame offset once in formation, a world point while free.
         self.offset: list[float] | None = None
         self.world_pos = np.asarray(world_pos, dtype=float)

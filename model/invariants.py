@@ -71,7 +71,9 @@ def violations(snapshot: dict[str, Any], tolerance: float = TOLERANCE) -> list[s
     free = sorted(i for i, a in agents.items() if a["role"] == "free")
     if free:
         found.append(f"5: agents {free} never joined")
-    joins = snapshot.get("metrics", {}).get("joins")
-    if joins is not None and joins != len(members) - 1:
-        found.append(f"5: {joins} joins recorded for {len(members)} members")
+    metrics = snapshot.get("metrics", {})
+    joins = metrics.get("joins")
+    lost = metrics.get("failures", 0) + metrics.get("leaves", 0)
+    if joins is not None and joins - lost != len(members) - 1:
+        found.append(f"5: {joins} joins and {lost} departures recorded for {len(members)} members")
     return found

@@ -15,9 +15,11 @@ from mesa.experimental.continuous_space import ContinuousSpace
 
 from model.agents import FormationAgent
 from model.controller import Controller, ProtocolError
+from model.failures import Failures, Request, check_beacons, check_generated, check_losses
 from model.geometry import right_vector, unit_heading
 from model.messages import Message
 from model.network import LATENCY_MODELS, Network, make_latency_sampler
+from model.reliable import ReliableLinks, check_loss
 from model.scenario import (
     ScriptEvent,
     Selector,
@@ -62,6 +64,14 @@ class FormationModel(Model):
             ``arrival_interval`` more: joins one at a time, as in the thesis, with no idle time.
         formation_velocity: fv, the formation's speed along its heading (0: it stays put).
         timed_moves: actions take distance / fv instead of completing at once (needs fv > 0).
+        loss: probability in [0, 0.5) that a transmission is lost (links resend, see
+            ``model.reliable``).
+        beacon_period, beacon_timeout: members beacon every period; a neighbour silent for
+            the timeout (> period) is taken for failed.
+        failures, leaves: members that fail / leave gracefully, one at a time, once the
+            formation has assembled (at least one member must remain).
+        fail_target: whom those failures and leaves hit: ``random``, ``leader``,
+            ``left_end`` or ``right_end``.
         trace: keep a record of every message sent (``model.network.trace``).
         rng: seed of the model's random number generator.
     """
@@ -81,6 +91,12 @@ class FormationModel(Model):
         sequential: bool = False,
         formation_velocity: float = 0.0,
         timed_moves: bool = False,
+        loss: float = 0.0,
+        beacon_period: float = 1.0,
+        beacon_timeout: float = 2.5,
+        failures: int = 0,
+        leaves: int = 0,
+        fail_target: str = "random",
         trace: bool = False,
         rng: int | None = None,
     ) -> None:
@@ -106,6 +122,13 @@ class FormationModel(Model):
         if rng is not None and (isinstance(rng, bool) or not isinstance(rng, int)):
             raise ValueError(f"rng {rng!r}: expected an integer seed or None")
         script = self._script_from(n_agents, arrival, arrival_interval, switches, events)
+        loss = check_loss(loss)
+        beacon_period, beacon_timeout = check_beacons(beacon_period, beacon_timeout)
+        check_generated(failures, leaves, fail_target)
+        departures = [e for e in script if e.fail is not None or e.leave is not None]
+        check_losses(
+            len(departures) + failures + leaves, sum(1 for e in script if e.arrive is not None)
+        )
         check_switch_sequence(self.formation, script)
         if not isinstance(sequential, bool):
             raise ValueError(f"sequential {sequential!r}: expected true or false")
@@ -134,12 +157,16 @@ class FormationModel(Model):
             n_agents=max(self.n_arrivals + 1, 8),
         )
         self.controller = Controller(self)
-        self.network = Network(
-            self,
-            make_latency_sampler(self, self.latency, latency_model),
-            self.controller.deliver,
-            self._after_batch,
-        )
+        sampler = make_latency_sampler(self, self.latency, latency_model)
+        self.network = Network(self, sampler, self._deliver, self._after_batch)
+        if loss > 0:
+            self.network.reliable = ReliableLinks(self, loss, sampler, self.latency)
+        self.failures = Failures(self, beacon_period, beacon_timeout)
+        for kind, count in (("fail", failures), ("leave", leaves)):
+            for _ in range(count):
+                self.failures.requests.append(
+                    Request(kind, Selector(fail_target), after_assembly=True)
+                )
         if trace:
             self.network.trace = []
         self._origin = np.zeros(2)
@@ -222,13 +249,17 @@ class FormationModel(Model):
 
     # --- the scripted environment ---------------------------------------------------------
     def _run_script(self) -> None:
-        """Bring in the free agents and the switch orders due now."""
-        while self._script and self._script[0].t <= self.time:
+        """Bring in the free agents, switch orders, failures and leaves due now."""
+        # Events wait while a heal is under way (docs/protocol.md section 11).
+        while self._script and self._script[0].t <= self.time and not self.failures.healing:
             event = self._script.popleft()
             self._last_script_time = self.time
             if event.arrive is not None:
                 self._next_arrival_due = False
                 self._arrive(event.arrive)
+            elif event.fail is not None or event.leave is not None:
+                kind = "fail" if event.fail is not None else "leave"
+                self.failures.request(kind, event.fail or event.leave)
             else:
                 self._ordered_formation = event.switch
                 self._pending_orders.append(event.switch)
@@ -268,7 +299,13 @@ class FormationModel(Model):
             current = nxt
         return current
 
+    def _deliver(self, message: Message) -> None:
+        """Hand a message to the controller; one addressed to a gone member is lost."""
+        if not self.failures.is_gone(message.receiver):
+            self.controller.deliver(message)
+
     def _after_batch(self) -> None:
+        self.failures.poll()
         self._deliver_orders()
         self._maybe_next_arrival()
 
@@ -277,6 +314,7 @@ class FormationModel(Model):
         if (
             self._waiting_arrivals
             and not self._next_arrival_due
+            and not self.failures.healing
             and self.network.idle
             and not self._pending_orders
             and self.time >= self._motion_end
@@ -293,6 +331,12 @@ class FormationModel(Model):
         self._arrive(parse_selector(selector, "arrive_now"))
         self.n_arrivals += 1
         self.running = True
+
+    def member_departs(self, agent: FormationAgent) -> None:
+        """Graceful leave of this member now, or at the next rest if the formation is busy."""
+        if agent not in self.members:
+            raise ValueError(f"member_departs({agent!r}): expected a member of the formation")
+        self.failures.request("leave", agent)
 
     def order_switch(self, formation: str) -> None:
         """Tell the leader now to switch to another formation (runs on at the next step)."""
@@ -405,20 +449,25 @@ class FormationModel(Model):
             and not self._waiting_arrivals
             and not self._pending_orders
             and self.time >= self._motion_end
+            and not self.failures.busy
         )
 
     def stalled_agents(self) -> list[FormationAgent]:
         """Agents still keeping mail or waiting on something (none once at rest)."""
+        gone = self.failures.gone
         return [
             a
             for a in self.agents
-            if a.deferred
-            or a.held
-            or a.switching
-            or a.orders
-            or a.busy_with is not None
-            or a.pending_side is not None
-            or a.SF is Status.FREE
+            if a.unique_id not in gone
+            and (
+                a.deferred
+                or a.held
+                or a.switching
+                or a.orders
+                or a.busy_with is not None
+                or a.pending_side is not None
+                or a.SF is Status.FREE
+            )
         ]
 
     def at_rest(self) -> bool:
@@ -467,7 +516,10 @@ class FormationModel(Model):
     def snapshot(self) -> dict[str, Any]:
         """A JSON-ready record of who sits where, who leads, and what it cost."""
         self.sync_positions()
-        agents = sorted(self.agents, key=lambda a: a.unique_id)
+        gone = self.failures.gone
+        agents = sorted(
+            (a for a in self.agents if a.unique_id not in gone), key=lambda a: a.unique_id
+        )
         leader = self.leader_agent
         snap: dict[str, Any] = {
             "schema": SNAPSHOT_SCHEMA,
@@ -505,6 +557,8 @@ class FormationModel(Model):
             "time_to_rest": self.time_to_rest,
             "shape_error_max": max(known) if complete else None,
             "shape_error_mean": sum(known) / len(known) if complete else None,
+            **self.failures.metrics(),
         }
         snap["joins"] = joins
+        snap["heals"] = [dict(h) for h in self.failures.heals]
         return snap

@@ -16,6 +16,8 @@ if TYPE_CHECKING:
     from mesa import Model
     from mesa.time import Event
 
+    from model.reliable import ReliableLinks
+
 LATENCY_MODELS = ("constant", "uniform", "exponential")
 
 
@@ -62,6 +64,7 @@ class Network:
         self.received: Counter[int] = Counter()
         self.last_delivery = 0.0
         self.trace: list[dict] | None = None
+        self.reliable: ReliableLinks | None = None
 
     @property
     def idle(self) -> bool:
@@ -78,6 +81,8 @@ class Network:
         message.sent_at = now
         link = (id(message.sender), id(message.receiver))
         due = max(now + self._latency(), self._link_clock.get(link, now))
+        if self.reliable is not None:  # message loss and resend (model/reliable.py)
+            due = self.reliable.due(message, now, due)
         self._link_clock[link] = due
         heapq.heappush(self._queue, (due, next(self._seq), message))
         if message.signal not in NOT_MESSAGES:

@@ -27,6 +27,7 @@ LEADER = {"SF": SF.IN_FORMATION, "R": R.LEADER}
 MEMBER = {"SF": SF.IN_FORMATION}
 ANSWERS = frozenset({S.ANSWER_B, S.ANSWER_C, S.ANSWER_D})
 ALL_MESSAGES = frozenset(S) - {S.NONE, S.SWITCH_ORDER}
+GONE = frozenset({S.SILENCE, S.LEAVE})  # a neighbour fell silent, or told it is leaving
 
 
 @dataclass(frozen=True)
@@ -215,6 +216,50 @@ TABLE: tuple[Rule, ...] = (
          {"F": F.LINE}, ((S.L_SWITCH, "left"),), "Table 3.4 b7"),
     Rule("x19", S.LINK, MEMBER, ("pending",), ("LINK",),
          source="added: leaving a column, learn the new outer neighbour's address"),
+    # --- Failures, graceful leave and heal (added; docs/protocol.md section 11) -----------
+    Rule("x20", S.DEPART, MEMBER, (), ("DEPART",), {"SF": SF.FREE},
+         ((S.LEAVE, "was_left"), (S.LEAVE, "was_right")),
+         source="added: a member leaves gracefully and tells both neighbours who is beyond it"),
+    Rule("x21", GONE, MEMBER, ("!gone_is_neighbour",), (),
+         source="added: notice of a member that is no longer a neighbour: nothing to heal"),
+    Rule("x22", GONE, LEADER, (), ("DISCOUNT", "BRIDGE"), outputs=((S.CLOSE, "bridge"),),
+         source="added: the leader lost a first follower: relink past it, count, close the gap"),
+    Rule("x23", GONE, FOLLOWER, ("gone_outward",), ("BRIDGE", "LOST"),
+         outputs=((S.CLOSE, "bridge"), (S.LOST, "inward")),
+         source="added: the outer neighbour is gone: relink past it, close the gap, tell leader"),
+    Rule("x24", GONE, {**FOLLOWER, "RN": RN.FOLLOWER}, ("gone_inward",), (),
+         source="added: the inner neighbour is gone: the member ahead of the gap heals it"),
+    Rule("x25", GONE, {**FOLLOWER_RIGHT, "RN": RN.LEADER}, (), ("SHIFT_IN", "TAKE_OVER"),
+         {"R": R.LEADER},
+         ((S.CROWN, "crown"), (S.CLOSE, "close"), (S.CENSUS, "census_left"),
+          (S.CENSUS, "census_right")),
+         "added: the leader is gone: its right follower takes its slot and role"),
+    Rule("x26", GONE, {**FOLLOWER_LEFT, "RN": RN.LEADER}, ("!gone_had_right",),
+         ("SHIFT_IN", "TAKE_OVER"), {"R": R.LEADER},
+         ((S.CROWN, "crown"), (S.CLOSE, "close"), (S.CENSUS, "census_left"),
+          (S.CENSUS, "census_right")),
+         "added: the leader is gone and had no right follower: its left follower takes over"),
+    Rule("x27", GONE, {**FOLLOWER_LEFT, "RN": RN.LEADER}, ("gone_had_right",), (),
+         source="added: the leader is gone: its left follower waits for the right one's Crown"),
+    Rule("x28", S.CROWN, FOLLOWER, (), ("LINK_IN",), {"RN": RN.LEADER},
+         source="added: the other first follower links to the new leader"),
+    Rule("x29", S.CLOSE, FOLLOWER, ("from_leader",), ("SHIFT_IN", "LINK_IN", "C++"),
+         {"RN": RN.LEADER}, ((S.CLOSE, "outward"),),
+         source="added: close the gap behind the leader: shift one slot in, relink, pass on"),
+    Rule("x30", S.CLOSE, FOLLOWER, ("!from_leader",), ("SHIFT_IN", "LINK_IN", "C++"),
+         outputs=((S.CLOSE, "outward"),),
+         source="added: close the gap: shift one slot inwards, relink, pass on"),
+    Rule("x31", S.LOST, FOLLOWER, (), (), outputs=((S.LOST, "inward"),),
+         source="added: a lost member's count travels towards the leader"),
+    Rule("x32", S.LOST, LEADER, (), ("DISCOUNT",),
+         source="added: the leader discounts a lost member (a balance follows if needed)"),
+    Rule("x33", S.CENSUS, FOLLOWER, ("has_outward",), ("C++",), outputs=((S.CENSUS, "outward"),),
+         source="added: a new leader's census counts the members of one side"),
+    Rule("x34", S.CENSUS, FOLLOWER, ("!has_outward",), ("C++", "CENSUS_END"),
+         outputs=((S.CENSUS_REPLY, "taker"),),
+         source="added: the end member answers the census to the new leader"),
+    Rule("x35", S.CENSUS_REPLY, LEADER, (), ("TALLY",),
+         source="added: the new leader learns a side's count (a balance follows if needed)"),
 )
 # fmt: on
 

@@ -16,6 +16,8 @@ ARRIVAL_POLICIES = ("random", "leader", "left_end", "right_end", "alternate_ends
 NAMED_MEMBERS = ("leader", "left_end", "right_end", "random")
 SIDES = ("left", "right")
 SCENARIO_KEYS = (
+    "beacon_period",
+    "beacon_timeout",
     "description",
     "events",
     "formation",
@@ -23,9 +25,12 @@ SCENARIO_KEYS = (
     "heading",
     "latency",
     "latency_model",
+    "loss",
     "spacing",
     "timed_moves",
 )
+EVENT_KINDS = ("arrive", "switch", "fail", "leave")
+DEPARTURE_TARGETS = ("random", "leader", "left_end", "right_end")
 
 
 @dataclass(frozen=True)
@@ -39,11 +44,13 @@ class Selector:
 
 @dataclass(frozen=True)
 class ScriptEvent:
-    """One scripted event: at time t a free agent arrives, or the leader is told to switch."""
+    """One scripted event at time t: an arrival, a switch order, a failure or a graceful leave."""
 
     t: float
     arrive: Selector | None = None
     switch: Formation | None = None
+    fail: Selector | None = None
+    leave: Selector | None = None
 
 
 def parse_formation(value: Any, where: str = "formation") -> Formation:
@@ -127,15 +134,23 @@ def parse_events(events: Any, where: str = "events") -> list[ScriptEvent]:
             parsed.append(event)
             continue
         if not isinstance(event, Mapping):
-            raise ValueError(f"{here} {event!r}: expected an object with t and arrive or switch")
-        unknown = sorted(set(event) - {"t", "arrive", "switch"})
+            raise ValueError(
+                f"{here} {event!r}: expected an object with t and one of {', '.join(EVENT_KINDS)}"
+            )
+        unknown = sorted(set(event) - {"t", *EVENT_KINDS})
         if unknown:
-            raise ValueError(f"{here}: unknown key {unknown[0]!r}; allowed: t, arrive, switch")
-        if ("arrive" in event) == ("switch" in event):
-            raise ValueError(f"{here}: expected exactly one of 'arrive' or 'switch'")
+            raise ValueError(
+                f"{here}: unknown key {unknown[0]!r}; allowed: t, {', '.join(EVENT_KINDS)}"
+            )
+        kinds = [k for k in EVENT_KINDS if k in event]
+        if len(kinds) != 1:
+            raise ValueError(f"{here}: expected exactly one of {', '.join(EVENT_KINDS)}")
         t = check_number(event.get("t"), f"{here}.t")
         if "arrive" in event:
             parsed.append(ScriptEvent(float(t), arrive=parse_selector(event["arrive"], here)))
+        elif kinds[0] in ("fail", "leave"):
+            who = parse_selector(event[kinds[0]], f"{here}.{kinds[0]}")
+            parsed.append(ScriptEvent(float(t), **{kinds[0]: who}))
         else:
             target = parse_formation(event["switch"], f"{here}.switch")
             parsed.append(ScriptEvent(float(t), switch=target))
@@ -198,7 +213,7 @@ def read_scenario(source: Mapping[str, Any] | str | Path) -> dict[str, Any]:
             f"{where}: unknown key {unknown[0]!r}; allowed: {', '.join(SCENARIO_KEYS)}"
         )
     if "events" not in data:
-        raise ValueError(f"{where}: missing key 'events' (a list of arrive/switch events)")
+        raise ValueError(f"{where}: missing key 'events' (a list of arrive, switch, fail, leave)")
     kwargs = {k: v for k, v in data.items() if k != "description"}
     kwargs["events"] = parse_events(data["events"], f"{where} events")
     if "heading" in kwargs and isinstance(kwargs["heading"], list):

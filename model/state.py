@@ -90,7 +90,18 @@ class Signal(StrEnum):
     HOLD = "Hold"
     HELD = "Held"
     LINK = "Link"
+    # Added by this model (docs/protocol.md, "Failures, heal and resend")
+    SILENCE = "Silence"
+    DEPART = "Depart"
+    LEAVE = "Leave"
+    CLOSE = "Close"
+    LOST = "Lost"
+    CROWN = "Crown"
+    CENSUS = "Census"
+    CENSUS_REPLY = "Census-reply"
 
 
 #: Signals that are environment inputs rather than messages between agents (never counted).
-NOT_MESSAGES = frozenset({Signal.DISCOVERED, Signal.NONE, Signal.SWITCH_ORDER})
+NOT_MESSAGES = frozenset(
+    {Signal.DISCOVERED, Signal.NONE, Signal.SWITCH_ORDER, Signal.SILENCE, Signal.DEPART}
+)

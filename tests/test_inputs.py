@@ -172,7 +172,7 @@ def test_order_switch_to_unknown_shape_names_the_allowed_ones():
 BAD_SCENARIOS = [
     pytest.param(
         scenario_with(colour="red"),
-        fragments("unknown key 'colour'", "allowed: description, events, formation"),
+        fragments("unknown key 'colour'", "allowed: beacon_period", "description, events"),
         id="unknown-top-level-key",
     ),
     pytest.param(
@@ -182,17 +182,17 @@ BAD_SCENARIOS = [
     ),
     pytest.param(
         with_event({"t": 5, "arrive": "leader", "when": 3}),
-        fragments("events[5]: unknown key 'when'", "allowed: t, arrive, switch"),
+        fragments("events[5]: unknown key 'when'", "allowed: t, arrive, switch, fail, leave"),
         id="event-with-unknown-key",
     ),
     pytest.param(
         with_event({"t": 5, "arrive": "leader", "switch": "column"}),
-        fragments("events[5]", "exactly one of 'arrive' or 'switch'"),
+        fragments("events[5]", "exactly one of arrive, switch, fail, leave"),
         id="event-with-arrive-and-switch",
     ),
     pytest.param(
         with_event({"t": 5}),
-        fragments("events[5]", "exactly one of 'arrive' or 'switch'"),
+        fragments("events[5]", "exactly one of arrive, switch, fail, leave"),
         id="event-with-neither-arrive-nor-switch",
     ),
     pytest.param(

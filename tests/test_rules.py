@@ -16,6 +16,7 @@ from model.rules import TABLE
 from model.state import Signal
 
 THESIS = Path(__file__).resolve().parents[2] / "shared/thesis/self-organization-formation-2008.txt"
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 TABLE_32 = set(["b", "c", "d", "e", "f", "g", "h", "i", "j", "o", "l", "m", "p", "q", "s", "t"])
 TABLE_33 = set(["k", "n", "v", "u", "x", "w", "y", "z", "r"])
 TABLE_34 = {f"a{i}" for i in range(1, 10)} | {f"b{i}" for i in range(1, 8)}
@@ -59,6 +60,38 @@ def test_rows_name_only_known_actions_predicates_and_state_variables():
             assert name in {"F", "R", "SF", "A", "RN", "B"}, (rule.label, name)
 
 
+#: Failure scenarios that, between them, fire every heal row (x20-x35).
+FAILURE_SCENARIOS = (
+    # the shipped one: follower and leader failures and leaves, an end failure, rejoins
+    (FormationModel.from_scenario, (SCENARIOS / "failures.json",), {}),
+    # a leader with no right follower fails: its left follower takes over (x26)
+    (
+        FormationModel,
+        (),
+        {
+            "formation": "line",
+            "events": [
+                {"t": 0, "arrive": "leader"},
+                {"t": 0, "arrive": "leader"},
+                {"t": 20, "fail": "right_end"},
+                {"t": 20, "fail": "leader"},
+            ],
+        },
+    ),
+    # random latencies: a Close overtakes the Leave notice it answers (x21)
+    (
+        FormationModel,
+        (),
+        {
+            "formation": "line",
+            "latency_model": "exponential",
+            "events": [{"t": 0, "arrive": "leader"}] * 6
+            + [{"t": 50, "leave": {"side": "right", "index": 1}}, {"t": 50, "leave": "leader"}],
+        },
+    ),
+)
+
+
 def test_every_row_fires_on_the_reference_scenarios():
     fired = set()
     for seed in (89, 102, 12):
@@ -66,6 +99,10 @@ def test_every_row_fires_on_the_reference_scenarios():
         model = FormationModel(
             events=events, formation=formation, latency_model=latency_model, rng=seed
         )
+        model.run_to_rest()
+        fired |= set(model.controller.fired)
+    for build, args, kwargs in FAILURE_SCENARIOS:
+        model = build(*args, rng=0, **kwargs)
         model.run_to_rest()
         fired |= set(model.controller.fired)
     assert fired == {rule.label for rule in TABLE}
