@@ -29,6 +29,15 @@ METRIC_COLUMNS = (
     "time_to_rest",
     "shape_error_max",
     "shape_error_mean",
+    "failures",
+    "leaves",
+    "heal_time",
+    "heal_time_max",
+    "heal_messages",
+    "heals_valid",
+    "resends",
+    "acks",
+    "beacons",
 )
 
 

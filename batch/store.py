@@ -27,7 +27,14 @@ import pandas as pd
 from batch.sweep import Sweep
 
 TABLES = ("runs", "joins", "errors")
-FLOAT_COLUMNS = ("time_to_rest", "shape_error_max", "shape_error_mean", "wall_time")
+FLOAT_COLUMNS = (
+    "time_to_rest",
+    "shape_error_max",
+    "shape_error_mean",
+    "wall_time",
+    "heal_time",
+    "heal_time_max",
+)
 
 
 def _atomic_write(path: Path, write) -> None:

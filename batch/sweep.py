@@ -139,6 +139,8 @@ def _check_value(key: str, value: Any, where: str) -> None:
     kwargs: dict[str, Any] = {key: list(value) if key == "switches" else value}
     if key != "n_agents":
         kwargs["n_agents"] = 1
+    if key in ("failures", "leaves") and isinstance(value, int):
+        kwargs["n_agents"] = max(value, 0) + 1  # judged alone, with room to lose them
     try:
         FormationModel(**kwargs)
     except (ValueError, TypeError) as exc:

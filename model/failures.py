@@ -172,6 +172,7 @@ class Failures:
         model.members.remove(agent)
         cause = ("heal", k)
         if kind == "leave":
+            agent.sync_position()  # it stays where it is, a free agent again
             agent.offset, agent.world_pos = None, agent.position.copy()
             model.controller.deliver(Message(Signal.DEPART, None, agent, cause))
         else:
@@ -230,9 +231,10 @@ class Failures:
 
     # --- results -------------------------------------------------------------------------
     def beacons(self) -> int:
-        """Beacons broadcast so far: one per beacon period by every member while it is in."""
+        """Beacons broadcast: one per period by every member while it is in, up to the rest."""
         model = self.model
         period = self.beacon_period
+        now = model.time if model.running or model.time_to_rest is None else model.time_to_rest
         total = 0
         for agent in model.agents:
             if agent.join_index < 0:
@@ -242,7 +244,7 @@ class Failures:
                 if record is None:
                     continue
                 start = record["time"]
-            end = self.gone.get(agent.unique_id, model.time)
+            end = self.gone.get(agent.unique_id, now)
             total += max(0, math.floor(end / period) - math.floor(start / period))
         return total
 

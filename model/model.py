@@ -335,7 +335,8 @@ class FormationModel(Model):
     def member_departs(self, agent: FormationAgent) -> None:
         """Graceful leave of this member now, or at the next rest if the formation is busy."""
         if agent not in self.members:
-            raise ValueError(f"member_departs({agent!r}): expected a member of the formation")
+            who = getattr(agent, "unique_id", agent)
+            raise ValueError(f"member_departs(agent {who!r}): expected a member of the formation")
         self.failures.request("leave", agent)
 
     def order_switch(self, formation: str) -> None:
