@@ -12,7 +12,7 @@ from typing import Any, NoReturn
 from model import invariants
 from model.controller import ProtocolError
 from model.model import FormationModel
-from model.scenario import ARRIVAL_POLICIES, FORMATIONS
+from model.scenario import ARRIVAL_POLICIES, DEPARTURE_TARGETS, FORMATIONS
 from model.state import Formation
 
 
@@ -43,6 +43,12 @@ def build_parser() -> OneLineParser:
     run.add_argument(
         "--switch", action="append", default=[], metavar="FORMATION@T", help="switch order"
     )
+    run.add_argument("--loss", type=float, help="message loss probability, [0, 0.5)")
+    run.add_argument("--failures", type=int, help="members that fail after assembly")
+    run.add_argument("--leaves", type=int, help="members that leave after assembly")
+    run.add_argument(
+        "--fail-target", choices=DEPARTURE_TARGETS, help="whom they hit (default random)"
+    )
     run.add_argument("--max-time", type=float, help="give up at this time")
     run.add_argument("--json", action="store_true", help="print exactly the snapshot as JSON")
     run.add_argument("--png", type=Path, help="draw the formation at rest to this PNG file")
@@ -59,7 +65,14 @@ def build_parser() -> OneLineParser:
 def model_from_args(args: argparse.Namespace) -> FormationModel:
     """The model the run flags describe (ValueError for impossible combinations)."""
     overrides: dict[str, Any] = {}
-    for flag, key in (("latency", "latency"), ("latency_model", "latency_model")):
+    for flag, key in (
+        ("latency", "latency"),
+        ("latency_model", "latency_model"),
+        ("loss", "loss"),
+        ("failures", "failures"),
+        ("leaves", "leaves"),
+        ("fail_target", "fail_target"),
+    ):
         if getattr(args, flag) is not None:
             overrides[key] = getattr(args, flag)
     if args.switch:
@@ -96,6 +109,7 @@ def summary_lines(snapshot: dict[str, Any]) -> list[str]:
     problems = invariants.violations(snapshot)
     signals = ", ".join(f"{k} {v}" for k, v in m["messages_by_signal"].items())
     err = m["shape_error_max"]
+    heal = m["heal_time"]
     return [
         f"formation   {snapshot['formation']} of {len(members)} agents, leader {leader}, "
         f"{'at rest' if snapshot['at_rest'] else 'NOT at rest'} at "
@@ -106,6 +120,9 @@ def summary_lines(snapshot: dict[str, Any]) -> list[str]:
         f"messages    {m['messages_total']} total, busiest agent {m['max_messages_per_agent']}",
         f"by signal   {signals}",
         f"shape error max {'n/a' if err is None else f'{err:.3g}'} d",
+        f"failures    {m['failures']} failed, {m['leaves']} left, heal time mean "
+        f"{'n/a' if heal is None else f'{heal:.3g}'}, {m['heal_messages']} heal messages, "
+        f"{m['resends']} resends, {m['acks']} acks",
         "invariants  " + ("all hold" if not problems else "; ".join(problems)),
     ]
 
