@@ -121,6 +121,8 @@ class Failures:
 
     def poll(self) -> None:
         """Close the open heal if the formation is at rest; then start the next departure."""
+        if self._open is None and not self.requests:
+            return  # the common case, after every delivery batch: nothing to do
         model = self.model
         if self._open is not None and not self._notices and model.network.idle:
             if model.time < model._motion_end:
