@@ -179,6 +179,8 @@ class Failures:
             model.controller.deliver(Message(Signal.DEPART, None, agent, cause))
         else:
             self._schedule_silence(agent, cause)
+            agent.SF = Status.FREE  # inert: it neither leads nor answers any more
+            agent.left_n = agent.right_n = None
         model._last_script_time = max(model._last_script_time, now)
         self.poll()
 

@@ -328,7 +328,14 @@ class FormationModel(Model):
 
     def arrive_now(self, selector: str | Mapping[str, Any] = "random") -> None:
         """Bring one more free agent in now, meeting the member the selector names."""
-        self._arrive(parse_selector(selector, "arrive_now"))
+        selector = parse_selector(selector, "arrive_now")
+        if self.failures.healing:  # it waits for the heal, like a scripted arrival
+            index = next(
+                (i for i, e in enumerate(self._script) if e.t > self.time), len(self._script)
+            )
+            self._script.insert(index, ScriptEvent(self.time, arrive=selector))
+        else:
+            self._arrive(selector)
         self.n_arrivals += 1
         self.running = True
 

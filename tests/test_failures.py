@@ -123,6 +123,20 @@ def test_events_during_a_heal_wait_for_it_and_a_failure_during_a_join_waits_for_
     assert second["time"] > T_FAIL + 100.5
 
 
+def test_arrive_now_and_order_switch_during_a_heal_wait_for_it():
+    model = assembled("wedge", {"t": T_FAIL, "fail": "leader"})
+    model.run_to_rest(max_time=T_FAIL + 3)  # the beacon deadline has passed: healing
+    assert model.failures.healing
+    model.arrive_now("leader")
+    model.order_switch("line")
+    assert model.network.by_cause[("join", 10)] == 0  # the newcomer has not asked yet
+    snap = valid(model)
+    (heal,) = snap["heals"]
+    end = T_FAIL + heal["heal_time"]
+    assert snap["joins"][10]["arrival_time"] == pytest.approx(end)
+    assert snap["formation"] == "line" and snap["metrics"]["switches"] == 1
+
+
 def test_member_departs_leaves_now_at_rest_and_the_agent_is_free_again():
     model = assembled("wedge")
     model.run_to_rest()
@@ -212,7 +226,8 @@ DEPARTURE = st.tuples(
 
 @st.composite
 def failure_scenarios(draw):
-    """Arrivals at any member and time, then failures and leaves (fewer than the arrivals)."""
+    """Arrivals at any member and time, failures and leaves (no more than the arrivals) at any
+    time, and up to two switches."""
     formation = draw(st.sampled_from(FORMATIONS))
     n = draw(st.integers(1, 30))
     times = draw(st.lists(st.sampled_from([0.0, 0.0, 0.5, 2.0, 7.0, 30.0]), min_size=n, max_size=n))
@@ -222,6 +237,11 @@ def failure_scenarios(draw):
         events.append({"t": t, "arrive": draw(st.sampled_from(["leader", "random", "left_end"]))})
     departures = draw(st.lists(DEPARTURE, max_size=n))
     events += [{"t": at, kind: who} for kind, who, at in departures]
+    current = formation
+    for at in sorted(draw(st.lists(st.floats(0, 150, allow_nan=False), max_size=2))):
+        current = draw(st.sampled_from([f for f in FORMATIONS if f != current]))
+        events.append({"t": at, "switch": current})
+    events.sort(key=lambda e: (e["t"], "switch" not in e))
     return {
         "formation": formation,
         "events": events,
