@@ -37,6 +37,9 @@ DEFAULTS: dict[str, Any] = {
 DEFAULTS["n_agents"] = 11
 DEFAULTS["arrival"] = "random"
 PARAMETER_KEYS = tuple(DEFAULTS)
+#: Keywords added after results were first stored: at their default they stay out of the run
+#: key, so results stored before they existed keep their keys (and a rerun resumes them).
+LATER_KEYWORDS = ("loss", "beacon_period", "beacon_timeout", "failures", "leaves", "fail_target")
 
 
 @dataclass(frozen=True)
@@ -59,7 +62,8 @@ class RunSpec:
     @property
     def key(self) -> str:
         """A stable hash of the parameters and the seed."""
-        return run_key(dict(self.params), self.seed)
+        params = {k: v for k, v in self.params if not (k in LATER_KEYWORDS and v == DEFAULTS[k])}
+        return run_key(params, self.seed)
 
 
 def canonical(value: Any) -> Any:

@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from batch.execute import METRIC_COLUMNS, run_one
-from batch.sweep import load_sweep
+from batch.sweep import LATER_KEYWORDS, load_sweep, run_key
 from model import FormationModel, invariants
 from model.shape import chain_positions
 
@@ -281,6 +281,16 @@ def test_the_failures_sweep_asks_for_fail_leave_leader_fail_and_loss_runs_and_re
         assert column in row
     assert row["violations"] == "" and row["failures"] == 3 and row["heals_valid"] == 3
     assert row["resends"] > 0 and row["acks"] > 0 and row["msg_close"] > 0
+
+
+def test_the_failure_keywords_at_their_defaults_keep_the_run_keys_of_earlier_sweeps():
+    smoke = next(load_sweep(ROOT / "batch/sweeps/smoke.toml").runs())
+    earlier = {k: v for k, v in smoke.params if k not in LATER_KEYWORDS}
+    assert smoke.key == run_key(earlier, smoke.seed)
+    lossy = next(
+        r for r in load_sweep(ROOT / "batch/sweeps/failures.toml").runs() if r.kwargs["loss"]
+    )
+    assert lossy.key != run_key({k: v for k, v in lossy.params if k != "loss"}, lossy.seed)
 
 
 def test_the_failure_scenario_runs_from_the_command_line():
