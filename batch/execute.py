@@ -29,12 +29,20 @@ METRIC_COLUMNS = (
     "time_to_rest",
     "shape_error_max",
     "shape_error_mean",
+    "failures",
+    "leaves",
+    "heal_time",
+    "heal_time_max",
+    "heal_messages",
+    "heals_valid",
+    "resends",
+    "acks",
     # spatial mode (docs/protocol.md section 10); zero / null in scripted runs
-    "departures",
     "avoidance_episodes",
     "recovery_error_max",
     "lost_to_timeout",
     "rejoin_time",
+    "out_of_range",
     "beacons",
 )
 

@@ -37,6 +37,13 @@ DEFAULTS: dict[str, Any] = {
 DEFAULTS["n_agents"] = 11
 DEFAULTS["arrival"] = "random"
 PARAMETER_KEYS = tuple(DEFAULTS)
+#: Keywords added after results were first stored: at their default they stay out of the run
+#: key, so results stored before they existed keep their keys (and a rerun resumes them).
+LATER_KEYWORDS = (
+    *("loss", "beacon_period", "beacon_timeout", "failures", "leaves", "fail_target"),
+    *("mode", "searching_velocity", "beacon_range", "workspace", "contact_range"),
+    *("obstacles", "recovery_timeout", "engine"),
+)
 
 
 @dataclass(frozen=True)
@@ -59,7 +66,12 @@ class RunSpec:
     @property
     def key(self) -> str:
         """A stable hash of the parameters and the seed."""
-        return run_key(dict(self.params), self.seed)
+        params = {
+            k: v
+            for k, v in self.params
+            if not (k in LATER_KEYWORDS and canonical(v) == canonical(DEFAULTS[k]))
+        }
+        return run_key(params, self.seed)
 
 
 def canonical(value: Any) -> Any:
@@ -141,6 +153,8 @@ def _check_value(key: str, value: Any, where: str) -> None:
     kwargs: dict[str, Any] = {key: list(value) if key == "switches" else value}
     if key != "n_agents":
         kwargs["n_agents"] = 1
+    if key in ("failures", "leaves") and isinstance(value, int):
+        kwargs["n_agents"] = max(value, 0) + 1  # judged alone, with room to lose them
     try:
         FormationModel(**kwargs)
     except (ValueError, TypeError) as exc:

@@ -15,10 +15,12 @@ from mesa.experimental.continuous_space import ContinuousSpace
 
 from model.agents import FormationAgent
 from model.controller import Controller, ProtocolError
-from model.departure import chain_place, leave_chain
+from model.departure import chain_place
+from model.failures import Failures, Request, check_beacons, check_generated, check_losses
 from model.geometry import right_vector, unit_heading
 from model.messages import Message
 from model.network import LATENCY_MODELS, Network, make_latency_sampler
+from model.reliable import ReliableLinks, check_loss
 from model.scenario import (
     ScriptEvent,
     Selector,
@@ -46,7 +48,7 @@ SPATIAL_METRICS = {  # scripted runs report the spatial metrics too, at their em
     "recovery_error_max": None,
     "lost_to_timeout": 0,
     "rejoin_time": None,
-    "beacons": 0,
+    "out_of_range": 0,
 }
 SPAWN_DISTANCE = 3.0  # a newcomer appears this many spacings from the member it meets
 
@@ -73,16 +75,24 @@ class FormationModel(Model):
         timed_moves: actions take distance / fv instead of completing at once (needs fv > 0).
         mode: ``scripted`` (arrivals by policy or events) or ``spatial`` (free agents scattered
             in the workspace find the formation by its HELLO beacons; docs/protocol.md 10).
-            The keywords below are used in spatial mode only.
+            The keywords from searching_velocity to recovery_timeout are used in spatial mode only.
         searching_velocity: sv, the free agents' speed (> fv in spatial mode, section 4.1).
-        beacon_period: time between the members' HELLO beacons.
+        beacon_period: time between the members' HELLO beacons (search, and failure detection).
         beacon_range: distance within which a beacon is heard (world units).
         workspace: side of the square, centred on the meeting point, agents scatter in.
         contact_range: a free agent this close to a member discovers it (row b).
         obstacles: circles ``{"circle": [x, y, r]}`` and rectangles
             ``{"rect": [x0, y0, x1, y1]}`` in world coordinates (section 3.4).
         recovery_timeout: the threshold time t of section 3.4: a member still detouring
-            after it becomes free and looks for the formation again.
+            after it leaves the chain gracefully and looks for the formation again.
+        loss: probability in [0, 0.5) that a transmission is lost (links resend, see
+            ``model.reliable``).
+        beacon_timeout: a neighbour silent for this long (> beacon_period; default 2.5 periods)
+            is taken for failed.
+        failures, leaves: members that fail / leave gracefully, one at a time, once the
+            formation has assembled (at least one member must remain).
+        fail_target: whom those failures and leaves hit: ``random``, ``leader``,
+            ``left_end`` or ``right_end``.
         trace: keep a record of every message sent (``model.network.trace``).
         rng: seed of the model's random number generator.
     """
@@ -110,6 +120,11 @@ class FormationModel(Model):
         contact_range: float = 1.0,
         obstacles: Sequence[Mapping[str, Sequence[float]]] = (),
         recovery_timeout: float = 60.0,
+        loss: float = 0.0,
+        beacon_timeout: float | None = None,
+        failures: int = 0,
+        leaves: int = 0,
+        fail_target: str = "random",
         trace: bool = False,
         rng: int | None = None,
     ) -> None:
@@ -157,6 +172,11 @@ class FormationModel(Model):
             arrival = "leader"
         script = self._script_from(n_agents, arrival, arrival_interval, switches, events)
         n_free = sum(1 for e in script if e.arrive is not None)
+        loss = check_loss(loss)
+        beacon_period, beacon_timeout = check_beacons(beacon_period, beacon_timeout)
+        check_generated(failures, leaves, fail_target)
+        departures = [e for e in script if e.fail is not None or e.leave is not None]
+        check_losses(len(departures) + failures + leaves, n_free)
         if mode == "spatial":
             script = [e for e in script if e.arrive is None]
         check_switch_sequence(self.formation, script)
@@ -187,19 +207,22 @@ class FormationModel(Model):
             n_agents=max(self.n_arrivals + 1, 8),
         )
         self.controller = Controller(self)
-        self.network = Network(
-            self,
-            make_latency_sampler(self, self.latency, latency_model),
-            self.controller.deliver,
-            self._after_batch,
-        )
+        sampler = make_latency_sampler(self, self.latency, latency_model)
+        self.network = Network(self, sampler, self._deliver, self._after_batch)
+        if loss > 0:
+            self.network.reliable = ReliableLinks(self, loss, sampler, self.latency)
+        self.failures = Failures(self, beacon_period, beacon_timeout)
+        for kind, count in (("fail", failures), ("leave", leaves)):
+            for _ in range(count):
+                self.failures.requests.append(
+                    Request(kind, Selector(fail_target), after_assembly=True)
+                )
         if trace:
             self.network.trace = []
         self._origin = np.zeros(2)
         self._motion_end = 0.0
         self._last_script_time = 0.0
         self.joins: dict[int, dict[str, Any]] = {}
-        self.departures: list[dict[str, Any]] = []
         self.members: list[FormationAgent] = []
         self.balance_maneuvers = 0
         self.joins_left = 0
@@ -278,13 +301,17 @@ class FormationModel(Model):
 
     # --- the scripted environment ---------------------------------------------------------
     def _run_script(self) -> None:
-        """Bring in the free agents and the switch orders due now."""
-        while self._script and self._script[0].t <= self.time:
+        """Bring in the free agents, switch orders, failures and leaves due now."""
+        # Events wait while a heal is under way (docs/protocol.md section 11).
+        while self._script and self._script[0].t <= self.time and not self.failures.healing:
             event = self._script.popleft()
             self._last_script_time = self.time
             if event.arrive is not None:
                 self._next_arrival_due = False
                 self._arrive(event.arrive)
+            elif event.fail is not None or event.leave is not None:
+                kind = "fail" if event.fail is not None else "leave"
+                self.failures.request(kind, event.fail or event.leave)
             else:
                 self._ordered_formation = event.switch
                 self._pending_orders.append(event.switch)
@@ -325,7 +352,13 @@ class FormationModel(Model):
             current = nxt
         return current
 
+    def _deliver(self, message: Message) -> None:
+        """Hand a message to the controller; one addressed to a gone member is lost."""
+        if not self.failures.is_gone(message.receiver):
+            self.controller.deliver(message)
+
     def _after_batch(self) -> None:
+        self.failures.poll()
         self._deliver_orders()
         self._maybe_next_arrival()
 
@@ -334,6 +367,7 @@ class FormationModel(Model):
         if (
             self._waiting_arrivals
             and not self._next_arrival_due
+            and not self.failures.healing
             and self.network.idle
             and not self._pending_orders
             and self.time >= self._motion_end
@@ -347,9 +381,23 @@ class FormationModel(Model):
 
     def arrive_now(self, selector: str | Mapping[str, Any] = "random") -> None:
         """Bring one more free agent in now, meeting the member the selector names."""
-        self._arrive(parse_selector(selector, "arrive_now"))
+        selector = parse_selector(selector, "arrive_now")
+        if self.failures.healing:  # it waits for the heal, like a scripted arrival
+            index = next(
+                (i for i, e in enumerate(self._script) if e.t > self.time), len(self._script)
+            )
+            self._script.insert(index, ScriptEvent(self.time, arrive=selector))
+        else:
+            self._arrive(selector)
         self.n_arrivals += 1
         self.running = True
+
+    def member_departs(self, agent: FormationAgent) -> None:
+        """Graceful leave of this member now, or at the next rest if the formation is busy."""
+        if agent not in self.members:
+            who = getattr(agent, "unique_id", agent)
+            raise ValueError(f"member_departs(agent {who!r}): expected a member of the formation")
+        self.failures.request("leave", agent)
 
     def order_switch(self, formation: str) -> None:
         """Tell the leader now to switch to another formation (runs on at the next step)."""
@@ -404,14 +452,6 @@ class FormationModel(Model):
         self.balance_maneuvers += 1
         self.leader_reassignments += 1
         return ("balance", self.balance_maneuvers - 1)
-
-    def member_departs(self, agent: FormationAgent) -> None:
-        """A member leaves the chain (spatial timeout); the shape closes behind it.
-
-        A stub without messages (model/departure.py), to be wired to the graceful leave.
-        """
-        leave_chain(self, agent)
-        self.running = True
 
     def note_new_leader(self, agent: FormationAgent) -> None:
         """An agent has taken the leader role."""
@@ -475,20 +515,25 @@ class FormationModel(Model):
             and not self._pending_orders
             and self.time >= self._motion_end
             and (self.spatial is None or self.spatial.idle())
+            and not self.failures.busy
         )
 
     def stalled_agents(self) -> list[FormationAgent]:
         """Agents still keeping mail or waiting on something (none once at rest)."""
+        gone = self.failures.gone
         return [
             a
             for a in self.agents
-            if a.deferred
-            or a.held
-            or a.switching
-            or a.orders
-            or a.busy_with is not None
-            or a.pending_side is not None
-            or a.SF is Status.FREE
+            if a.unique_id not in gone
+            and (
+                a.deferred
+                or a.held
+                or a.switching
+                or a.orders
+                or a.busy_with is not None
+                or a.pending_side is not None
+                or a.SF is Status.FREE
+            )
         ]
 
     def at_rest(self) -> bool:
@@ -499,8 +544,9 @@ class FormationModel(Model):
         """A generous horizon: the last scripted event plus many formation-wide waves."""
         last = max(self._last_script_time, self._script[-1].t if self._script else 0.0)
         n = self.n_arrivals + 1
-        spatial = 0.0 if self.spatial is None else self.spatial.horizon()
-        return last + 200.0 * self.latency * (n + 10) + self._motion_end + spatial
+        if self.spatial is not None:  # searchers keep _motion_end one tick ahead: leave it out
+            return last + 200.0 * self.latency * (n + 10) + self.spatial.horizon()
+        return last + 200.0 * self.latency * (n + 10) + self._motion_end
 
     def run_to_rest(
         self, max_time: float | None = None, time_limit: float | None = None
@@ -538,7 +584,10 @@ class FormationModel(Model):
     def snapshot(self) -> dict[str, Any]:
         """A JSON-ready record of who sits where, who leads, and what it cost."""
         self.sync_positions()
-        agents = sorted(self.agents, key=lambda a: a.unique_id)
+        gone = self.failures.gone
+        agents = sorted(
+            (a for a in self.agents if a.unique_id not in gone), key=lambda a: a.unique_id
+        )
         leader = self.leader_agent
         snap: dict[str, Any] = {
             "schema": SNAPSHOT_SCHEMA,
@@ -565,7 +614,6 @@ class FormationModel(Model):
         joins = [{**self.joins[k], "messages": by_cause[("join", k)]} for k in sorted(self.joins)]
         snap["metrics"] = {
             "joins": len(joins),
-            "departures": len(self.departures),
             "joins_left": sum(1 for j in joins if j["side"] == "left"),
             "joins_right": sum(1 for j in joins if j["side"] == "right"),
             "balance_maneuvers": self.balance_maneuvers,
@@ -578,8 +626,10 @@ class FormationModel(Model):
             "shape_error_max": max(known) if complete else None,
             "shape_error_mean": sum(known) / len(known) if complete else None,
             **(SPATIAL_METRICS if self.spatial is None else self.spatial.metrics()),
+            **self.failures.metrics(),
         }
         snap["joins"] = joins
+        snap["heals"] = [dict(h) for h in self.failures.heals]
         if self.spatial is not None and self.spatial.p.obstacles:
             snap["obstacles"] = [o.to_json() for o in self.spatial.p.obstacles]
         return snap

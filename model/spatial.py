@@ -154,7 +154,6 @@ class Spatial:
         self.searchers: dict[FormationAgent, Searcher] = {}
         self.detouring: list[FormationAgent] = []
         self.departed_at: dict[FormationAgent, float] = {}
-        self.beacons = 0
         self.episodes: list[dict[str, Any]] = []
         self.lost_to_timeout = 0
         self.rejoin_times: list[float] = []
@@ -211,14 +210,14 @@ class Spatial:
         return search + passing + 4.0 * p.recovery_timeout
 
     def metrics(self) -> dict[str, Any]:
-        """avoidance_episodes, recovery_error_max, lost_to_timeout, rejoin_time, beacons."""
+        """avoidance_episodes, recovery_error_max, lost_to_timeout, rejoin_time, out_of_range."""
         errors = [e["recovery_error"] for e in self.episodes if e["recovered"]]
         return {
             "avoidance_episodes": len(self.episodes) + len(self.detouring),
             "recovery_error_max": max(errors) if errors else None,
             "lost_to_timeout": self.lost_to_timeout,
             "rejoin_time": max(self.rejoin_times) if self.rejoin_times else None,
-            "beacons": self.beacons,
+            "out_of_range": sum(1 for s in self.searchers.values() if not s.hearing),
         }
 
     def note_join(self, agent: FormationAgent) -> None:
@@ -253,8 +252,7 @@ class Spatial:
     def _beacon_round(self) -> None:
         """Every member sends HELLO; each free agent compares the strongest with the last."""
         model = self.model
-        members, points = self._member_points()
-        self.beacons += len(members)
+        _, points = self._member_points()
         for agent, s in self.searchers.items():
             dist = np.hypot(*(points - agent.world_pos).T)
             heard = dist[dist <= self.p.beacon_range]
@@ -290,7 +288,7 @@ class Spatial:
                 break
             dist = np.hypot(*(points - agent.world_pos).T)
             k = int(np.argmin(dist))
-            if dist[k] <= self.p.contact_range:
+            if dist[k] <= self.p.contact_range and not self.model.failures.healing:
                 self._discover(agent, members[k])
 
     def _free_block(
@@ -314,6 +312,7 @@ class Spatial:
         """Contact: the free agent starts the Discovered-agent negotiation (row b)."""
         model = self.model
         del self.searchers[agent]
+        model.failures.rejoin(agent)
         agent.join_index = model._arrivals_made
         agent.arrival_time = model.time
         agent.met = chain_place(model, member)
@@ -370,7 +369,7 @@ class Spatial:
         mv = np.array([mv_x, mv_y])
         if d.phase == "avoid":
             if now - d.start > self.p.recovery_timeout:
-                if len(model.members) > 1 and quiet(model):
+                if len(model.members) > 1 and quiet(model) and not model.failures.healing:
                     self._time_out(agent)
                     return
             elif d.leg is not None and segment_clear(obstacles, d.pos, d.pos + mv, self.margin):
@@ -440,7 +439,8 @@ class Spatial:
         """Past the timeout: the member leaves the chain and searches as a free agent."""
         model, d = self.model, agent.detour
         agent.world_pos = d.pos.copy()
-        model.member_departs(agent)
+        agent.position = agent.world_pos
+        model.failures.leave_now(agent)  # the graceful leave of section 11: rows x20-x35
         self.episodes.append(
             {
                 "agent": agent.unique_id,

@@ -248,3 +248,13 @@ def test_ctrl_c_stops_cleanly_and_keeps_what_finished(tmp_path):
     assert "interrupted" in stdout and "Traceback" not in stderr
     done, _ = ResultStore(out).written_keys()
     assert len(read_table(out, "runs")) == len(done) > 0
+
+
+def test_keywords_added_later_leave_the_run_keys_of_stored_results_unchanged():
+    # keys computed by the code that stored the first results (commit 6caa802)
+    for name, first, last in (
+        ("smoke", "00fe585d797da65e", "f5bc457a03bf26db"),
+        ("default", "ed6992679baf7857", "e5bccbf501b250a0"),
+    ):
+        runs = list(load_sweep(f"batch/sweeps/{name}.toml").runs())
+        assert (runs[0].key, runs[-1].key) == (first, last), name

@@ -148,9 +148,9 @@ def test_a_member_blocked_past_the_timeout_rejoins_as_a_free_agent():
     snap, _ = _run_sampling(model)
     m = snap["metrics"]
     assert invariants.violations(snap) == []
-    assert m["lost_to_timeout"] >= 1 and m["departures"] == m["lost_to_timeout"]
+    assert m["lost_to_timeout"] >= 1 and m["leaves"] == m["lost_to_timeout"]
     assert m["rejoin_time"] is not None and m["rejoin_time"] > 0
-    assert m["joins"] - m["departures"] == len(snap["agents"]) - 1
+    assert m["joins"] - m["leaves"] == len(snap["agents"]) - 1
     lost = [e for e in model.spatial.episodes if not e["recovered"]]
     assert len(lost) == m["lost_to_timeout"]
     assert all(e["end"] - e["start"] > 10.0 for e in lost)
@@ -195,7 +195,7 @@ def test_runs_through_an_obstacle_end_at_rest_and_valid(seed, x, y, r, rect, tim
     snap = model.run_to_rest()
     assert invariants.violations(snap) == []
     m = snap["metrics"]
-    assert m["joins"] - m["departures"] == 6
+    assert m["joins"] - m["leaves"] == 6
 
 
 def test_obstacles_are_in_the_snapshot_and_drawn(tmp_path):
@@ -213,7 +213,7 @@ def test_obstacles_are_in_the_snapshot_and_drawn(tmp_path):
 
 
 @pytest.mark.parametrize("who", ["leader", "inner_right", "end_left"])
-def test_member_departs_closes_the_shape_around_the_gap(who):
+def test_a_graceful_leave_closes_the_shape_around_the_gap(who):
     model = FormationModel(n_agents=8, arrival="alternate_ends", sequential=True, rng=0)
     model.run_to_rest()
     leader = model.leader_agent
@@ -227,10 +227,9 @@ def test_member_departs_closes_the_shape_around_the_gap(who):
         model.step()
     snap = model.snapshot()
     assert agent.SF is Status.FREE and agent not in model.members
-    assert snap["metrics"]["departures"] == 1
-    others = {**snap, "agents": [a for a in snap["agents"] if a["id"] != agent.unique_id]}
-    others["at_rest"] = model.quiescent() and model.stalled_agents() == [agent]
-    assert invariants.violations(others) == []
+    assert snap["metrics"]["leaves"] == 1 and snap["heals"][0]["valid"]
+    assert agent.unique_id not in {a["id"] for a in snap["agents"]}  # gone, not a member
+    assert invariants.violations(snap) == []
     assert len(model.members) == 7
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from batch import load_sweep, read_table, run_sweep
@@ -44,6 +44,7 @@ def spatial(**kw) -> FormationModel:
     period=st.sampled_from([0.5, 1.0, 2.0]),
     formation=st.sampled_from(["wedge", "line", "column"]),
 )
+@example(seed=1, fv=0.3, extra=2.0, period=2.0, formation="line")  # one agent strays out of range
 def test_the_11_agent_spatial_formation_comes_to_rest_valid(seed, fv, extra, period, formation):
     model = spatial(
         rng=seed,
@@ -53,8 +54,13 @@ def test_the_11_agent_spatial_formation_comes_to_rest_valid(seed, fv, extra, per
         beacon_period=period,
     )
     snap = model.run_to_rest()
+    m = snap["metrics"]
+    if m["out_of_range"]:  # section 4.2.2: an agent that hears no HELLO stays where it is
+        assert not snap["at_rest"] and m["joins"] + m["out_of_range"] == 10
+        assert all(not s.hearing for s in model.spatial.searchers.values())
+        return
     assert invariants.violations(snap) == []
-    assert snap["metrics"]["joins"] == 10 and snap["metrics"]["beacons"] > 0
+    assert m["joins"] == 10 and m["beacons"] > 0
 
 
 def test_the_section_4_1_scenario_balances_at_least_once_in_every_seed():
@@ -143,7 +149,7 @@ def test_beacons_are_counted_apart_from_the_protocol_messages():
     assert "HELLO" not in json.dumps(m["messages_by_signal"])
     assert m["messages_total"] == sum(m["messages_by_signal"].values())
     scripted = FormationModel(n_agents=5, rng=0).run_to_rest()["metrics"]
-    assert scripted["beacons"] == 0 and scripted["avoidance_episodes"] == 0
+    assert scripted["avoidance_episodes"] == 0 and scripted["lost_to_timeout"] == 0
 
 
 @pytest.mark.parametrize(
