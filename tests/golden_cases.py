@@ -135,14 +135,24 @@ def cases() -> dict[str, dict[str, Any]]:
     out["big-sequential"] = dict(
         n_agents=64, sequential=True, arrival_interval=1.0, latency_model="uniform", rng=601
     )
+    out["fractional-advances"] = dict(
+        n_agents=15, arrival_interval=0.35, latency_model="uniform", rng=602, fractional=True
+    )
     return out
 
 
 def record(params: dict[str, Any]) -> dict[str, Any]:
     """Everything observable about one run, JSON-normalised."""
-    kwargs = {k: v for k, v in params.items() if k not in ("then", "by_steps")}
+    kwargs = {k: v for k, v in params.items() if k not in ("then", "by_steps", "fractional")}
     model = FormationModel(**kwargs)
     snapshots = []
+    if params.get("fractional"):
+        model.run_until(0.5)
+        for _ in range(3):
+            model.step()
+        model.run_for(2.3)
+        model.run_until(7.75)
+        snapshots.append(model.snapshot())
     if params.get("by_steps"):
         while model.running and model.steps < 100_000:
             model.step()
