@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from model.messages import Cause, Message, Payload
@@ -21,18 +20,28 @@ if TYPE_CHECKING:
 LEFT, RIGHT = "left", "right"
 
 
-@dataclass
 class Context:
     """What one firing of a row works on."""
 
-    model: FormationModel
-    agent: FormationAgent
-    msg: Message
-    out: Payload
-    cause: Cause
-    targets: dict[str, FormationAgent | None] = field(default_factory=dict)
-    payload_for: dict[str, Payload] = field(default_factory=dict)
-    deferred: bool = False
+    def __init__(
+        self,
+        model: FormationModel,
+        agent: FormationAgent,
+        msg: Message,
+        out: Payload,
+        cause: Cause,
+        targets: dict[str, FormationAgent | None] | None = None,
+        payload_for: dict[str, Payload] | None = None,
+        deferred: bool = False,
+    ) -> None:
+        self.model = model
+        self.agent = agent
+        self.msg = msg
+        self.out = out
+        self.cause = cause
+        self.targets: dict[str, FormationAgent | None] = {} if targets is None else targets
+        self.payload_for: dict[str, Payload] = {} if payload_for is None else payload_for
+        self.deferred = deferred
 
 
 def balance_of(diff: int) -> Balance:

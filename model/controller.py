@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from model.actions import ACTIONS, PREDICATES, Context
+from model.actions import PREDICATES, Context
+from model.compiled import SELECT_ALL, SELECT_UNBLOCKED, CompiledRule
 from model.messages import Message, Payload
-from model.rules import TABLE, Rule, rows_for
+from model.rules import TABLE, Rule
 from model.state import Signal, Status
 
 if TYPE_CHECKING:
@@ -16,6 +18,7 @@ if TYPE_CHECKING:
 
 INTERNAL_CAUSE = ("internal", -1)
 MAX_INTERNAL_FIRINGS = 32
+IN_FORMATION = Status.IN_FORMATION
 
 
 class ProtocolError(RuntimeError):
@@ -43,25 +46,22 @@ def guard_holds(rule: Rule, agent: FormationAgent, msg: Message) -> bool:
     return all(predicate(agent, msg) != negate for predicate, negate in conds)
 
 
-#: Per signal, the rows once the deferral rows are left out: an agent in formation that is not
-#: busy, waiting for an address or holding matches none of them, so they need no evaluation.
-_UNBLOCKED: dict[Signal, tuple[Rule, ...]] = {
-    sig: tuple(r for r in rows_for(sig) if "DEFER" not in r.actions) for sig in Signal
-}
-
-
 def select(agent: FormationAgent, msg: Message) -> Rule | None:
     """The first row, in table order, whose signal and guard match."""
-    unblocked = (
-        agent.SF is Status.IN_FORMATION
+    compiled = _select(agent, msg)
+    return None if compiled is None else compiled.rule
+
+
+def _select(agent: FormationAgent, msg: Message) -> CompiledRule | None:
+    """The first matching row, compiled (``model.compiled``)."""
+    if (
+        agent.SF is IN_FORMATION
         and agent.busy_with is None
         and agent.pending_side is None
         and not agent.held
-    )
-    for rule in _UNBLOCKED[msg.signal] if unblocked else rows_for(msg.signal):
-        if guard_holds(rule, agent, msg):
-            return rule
-    return None
+    ):
+        return SELECT_UNBLOCKED[msg.signal](agent, msg)
+    return SELECT_ALL[msg.signal](agent, msg)
 
 
 def _blocking(agent: FormationAgent) -> tuple:
@@ -87,20 +87,24 @@ class Controller:
 
     def fire(self, agent: FormationAgent, msg: Message) -> bool:
         """Fire the matching row; False if the row only deferred the message."""
-        rule = select(agent, msg)
+        rule = _select(agent, msg)
         if rule is None:
             raise ProtocolError(
                 f"no rule for {msg.signal} at agent {agent.unique_id} "
                 f"(SF={agent.SF}, R={agent.R}, A={agent.A}, RN={agent.RN}, F={agent.F}, "
                 f"B={agent.B}) from {None if msg.sender is None else msg.sender.unique_id}"
             )
+        if rule.only_defers:  # what act_defer does, without the payload copy it never reads
+            agent.deferred.append(msg)
+            self.fired[rule.label] += 1
+            return False
         ctx = Context(self.model, agent, msg, msg.payload.copy(), msg.cause)
-        for name in rule.actions:
-            ACTIONS[name](ctx)
+        for action in rule.actions:
+            action(ctx)
         self.fired[rule.label] += 1
         if ctx.deferred:
             return False
-        for name, value in rule.updates.items():
+        for name, value in rule.updates:
             setattr(agent, name, value)
         for signal, dest in rule.outputs:
             self._emit(ctx, signal, dest)
@@ -113,7 +117,7 @@ class Controller:
             if not agent.is_leader:
                 return
             msg = Message(Signal.NONE, None, agent, INTERNAL_CAUSE, Payload())
-            if select(agent, msg) is None:
+            if _select(agent, msg) is None:
                 return
             before = _blocking(agent)
             self.fire(agent, msg)
@@ -137,21 +141,26 @@ class Controller:
             self.fire(agent, Message(signal, None, agent, ctx.cause, ctx.out))
             return
         if dest == "both":
-            receivers = [(agent.left_n, "left"), (agent.right_n, "right")]
-        elif dest in ("left", "right"):
-            receivers = [(agent.neighbour(dest), dest)]
-        elif dest == "sender":
-            receivers = [(ctx.msg.sender, dest)]
-        elif dest == "inward":
-            receivers = [(agent.neighbour(agent.inward_side), dest)]
-        elif dest == "outward":
-            receivers = [(agent.neighbour(agent.outward_side), dest)]
-        elif dest == "join_side":
-            receivers = [(agent.neighbour(agent.join_side), dest)]
+            receivers: tuple = ((agent.left_n, "left"), (agent.right_n, "right"))
         else:
-            receivers = [(ctx.targets.get(dest), dest)]
+            find = _RECEIVER.get(dest)
+            receivers = ((ctx.targets.get(dest) if find is None else find(agent, ctx), dest),)
+        payload_for = ctx.payload_for
         for receiver, key in receivers:
             if receiver is None:
                 continue
-            payload = ctx.payload_for.get(key) or ctx.payload_for.get(dest) or ctx.out
+            payload = ctx.out
+            if payload_for:
+                payload = payload_for.get(key) or payload_for.get(dest) or payload
             self.model.network.send(Message(signal, agent, receiver, ctx.cause, payload))
+
+
+#: Where a named output goes, for the destinations that are not ``self``, ``both`` or a target.
+_RECEIVER: dict[str, Callable[[FormationAgent, Context], FormationAgent | None]] = {
+    "left": lambda agent, ctx: agent.left_n,
+    "right": lambda agent, ctx: agent.right_n,
+    "sender": lambda agent, ctx: ctx.msg.sender,
+    "inward": lambda agent, ctx: agent.neighbour(agent.inward_side),
+    "outward": lambda agent, ctx: agent.neighbour(agent.outward_side),
+    "join_side": lambda agent, ctx: agent.neighbour(agent.join_side),
+}

@@ -15,6 +15,7 @@ from mesa.experimental.continuous_space import ContinuousSpace
 
 from model.agents import FormationAgent
 from model.controller import Controller, ProtocolError
+from model.eventloop import EventLoop
 from model.geometry import right_vector, unit_heading
 from model.messages import Message
 from model.network import LATENCY_MODELS, Network, make_latency_sampler
@@ -142,6 +143,7 @@ class FormationModel(Model):
         )
         if trace:
             self.network.trace = []
+        self.event_loop = EventLoop(self)
         self._origin = np.zeros(2)
         self._motion_end = 0.0
         self._last_script_time = 0.0
@@ -397,6 +399,14 @@ class FormationModel(Model):
             self.datacollector.collect(self)
             self._last_observed = self._observed()
 
+    def _advance_time(self, until: float) -> None:
+        """Mesa's clock advance (step, run_until, run_for), run by the model's event loop."""
+        if until <= self.time or self.event_loop.active:
+            super()._advance_time(until)
+            return
+        with self.event_loop as loop:
+            loop.advance(until)
+
     def quiescent(self) -> bool:
         """No message in flight, no scripted event left, no order waiting, no action under way."""
         return (
@@ -444,15 +454,11 @@ class FormationModel(Model):
         deadline = None
         if time_limit is not None:
             deadline = time.perf_counter() + check_number(time_limit, "time_limit", strict=True)
-        while self.running:
-            horizon = self.default_max_time() if max_time is None else max_time
-            if self.time >= horizon:
-                break
-            self.step()
-            if deadline is not None and time.perf_counter() > deadline:
-                raise TimeoutError(
-                    f"time limit {time_limit:g} s reached at model time {self.time:g}"
-                )
+        horizon = self.default_max_time if max_time is None else lambda: max_time
+        with self.event_loop as loop:
+            in_time = loop.run(horizon, deadline)  # step() after step(), without leaving the loop
+        if not in_time:
+            raise TimeoutError(f"time limit {time_limit:g} s reached at model time {self.time:g}")
         if not self.running and not self.at_rest():
             stuck = [a.unique_id for a in self.stalled_agents()]
             raise ProtocolError(f"the formation stalled with agents {stuck} still waiting")

@@ -1,4 +1,4 @@
-"""Message delivery: latency, FIFO links, one Mesa event per delivery instant, message tallies."""
+"""Message delivery: latency, FIFO links, one event per delivery instant, message tallies."""
 
 from __future__ import annotations
 
@@ -9,14 +9,17 @@ from collections import Counter
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
+from mesa.time.events import Event
+
+from model.eventloop import next_event_id
 from model.messages import Message
-from model.state import NOT_MESSAGES
+from model.state import NOT_MESSAGES, Signal
 
 if TYPE_CHECKING:
     from mesa import Model
-    from mesa.time import Event
 
 LATENCY_MODELS = ("constant", "uniform", "exponential")
+_NAMES = {signal: str(signal) for signal in Signal}
 
 
 def make_latency_sampler(model: Model, latency: float, latency_model: str) -> Callable[[], float]:
@@ -36,8 +39,10 @@ def make_latency_sampler(model: Model, latency: float, latency_model: str) -> Ca
 class Network:
     """Delivers messages after a latency, first-in first-out on every directed link.
 
-    Messages wait in a heap of their own; Mesa's clock drives delivery through one scheduled
-    event per distinct delivery time, so the model's time is Mesa's time.
+    Messages wait in a heap of their own; Mesa's clock drives delivery through one event per
+    distinct delivery time, so the model's time is Mesa's time. While the model's event loop runs
+    (``model.event_loop``) that event is virtual: its time and Mesa creation id are kept here and
+    the loop runs it in Mesa's order; otherwise it is a real event in Mesa's event list.
     """
 
     def __init__(
@@ -56,6 +61,8 @@ class Network:
         self._link_clock: dict[tuple[int, int], float] = {}
         self._event: Event | None = None
         self._event_time = math.inf
+        self._event_id = 0
+        self._virtual = False
         self.total = 0
         self.by_signal: Counter[str] = Counter()
         self.by_cause: Counter[tuple[str, int]] = Counter()
@@ -80,18 +87,44 @@ class Network:
         due = max(now + self._latency(), self._link_clock.get(link, now))
         self._link_clock[link] = due
         heapq.heappush(self._queue, (due, next(self._seq), message))
-        if message.signal not in NOT_MESSAGES:
+        signal = message.signal
+        if signal not in NOT_MESSAGES:
             self.total += 1
-            self.by_signal[str(message.signal)] += 1
+            self.by_signal[_NAMES[signal]] += 1
             self.by_cause[message.cause] += 1
             self.received[message.receiver.unique_id] += 1
         if self.trace is not None:
             self.trace.append({**message.describe(), "due": due})
         if due < self._event_time:
-            if self._event is not None:
-                self._event.cancel()
+            self._wake_at(due)
+
+    def _wake_at(self, due: float) -> None:
+        """(Re)schedule the delivery event, as a real Mesa event or a virtual one."""
+        if self._event is not None:
+            self._event.cancel()
+            self._event = None
+        self._event_time = due
+        if self._virtual:
+            self._event_id = next_event_id()
+        else:
             self._event = self._model.schedule_event(self._deliver_due, at=due)
-            self._event_time = due
+
+    def go_virtual(self) -> None:
+        """The event loop runs deliveries now: keep the delivery event's time and id here."""
+        if self._event is not None:
+            self._event_id = self._event.unique_id
+            self._event.cancel()
+            self._event = None
+        self._virtual = True
+
+    def go_real(self) -> None:
+        """Back to plain Mesa: the pending delivery becomes a real event with the same id."""
+        self._virtual = False
+        if self._event_time != math.inf:
+            event = Event(self._event_time, self._deliver_due)
+            event.unique_id = self._event_id
+            self._model._event_list.add_event(event)
+            self._event = event
 
     def _deliver_due(self) -> None:
         """Deliver every message due now, in order, then schedule the next delivery."""
@@ -106,11 +139,7 @@ class Network:
         # Messages sent while delivering may have scheduled a later event than the earliest
         # message still waiting: the next delivery is always at the head of the queue.
         if queue and queue[0][0] < self._event_time:
-            if self._event is not None:
-                self._event.cancel()
-            due = queue[0][0]
-            self._event = self._model.schedule_event(self._deliver_due, at=due)
-            self._event_time = due
+            self._wake_at(queue[0][0])
         if len(self._link_clock) > 4096:
             self._link_clock = {k: v for k, v in self._link_clock.items() if v > now}
         self._after_batch()

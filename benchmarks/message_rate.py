@@ -1,0 +1,132 @@
+"""Messages per second of the model against a bare heapq loop, measured in one process.
+
+The worst case for the message count is the one-sided wedge: every newcomer meets the right
+end, so the k-th join's waves cross all k members. At n = 1,000 the whole run is measured;
+at n = 10,000 a whole run would take about an hour here, so a fixed budget of messages is
+measured instead (all 10,000 agents arrive at once, so every agent exists). Each ratio is of
+two figures taken in the same run: the model, then the same number of no-op events through
+a bare heapq loop (each event scheduling the next, as a wave's hops do).
+
+Run: .venv/bin/python -m benchmarks message_rate   (or benchmarks/message_rate.py [--quick])
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import sys
+import time
+from pathlib import Path
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from model import FormationModel
+from model.messages import Message
+from model.network import Network
+from model.state import Signal
+
+
+def noop() -> None:
+    """The bare loop's event: nothing."""
+
+
+def bare_heapq(events: int) -> float:
+    """Seconds for ``events`` no-op events through a heapq loop, each scheduling the next."""
+    queue: list[tuple[float, int, object]] = [(0.0, 0, noop)]
+    seq = itertools.count(1)
+    done = 0
+    t0 = time.perf_counter()
+    while queue:
+        due, _, fn = heapq.heappop(queue)
+        fn()
+        done += 1
+        if done < events:
+            heapq.heappush(queue, (due + 1.0, next(seq), noop))
+    return time.perf_counter() - t0
+
+
+def one_sided_wedge(n: int) -> FormationModel:
+    """Joins one at a time, every newcomer at the right end: the most messages per join."""
+    return FormationModel(
+        n_agents=n, formation="wedge", arrival="right_end", arrival_interval=1.0,
+        sequential=True, rng=0,
+    )  # fmt: skip
+
+
+def all_at_once(n: int) -> FormationModel:
+    """Every agent arrives at t = 0 at the right end (the leader then): all n agents exist."""
+    return FormationModel(
+        n_agents=n, formation="wedge", arrival="right_end", arrival_interval=0.0, rng=0
+    )
+
+
+def run_budget(model: FormationModel, budget: int | None) -> float:
+    """Seconds to run to rest, or until ``budget`` messages were sent (step by step)."""
+    t0 = time.perf_counter()
+    if budget is None:
+        model.run_to_rest()
+    else:
+        while model.running and model.network.total < budget:
+            model.step()
+    return time.perf_counter() - t0
+
+
+def model_rate(label: str, model: FormationModel, budget: int | None) -> None:
+    """Print the model's messages per second and its cost per message against heapq."""
+    seconds = run_budget(model, budget)
+    messages = model.network.total
+    bare = bare_heapq(messages)
+    per = seconds / messages * 1e6
+    print(
+        f"{label:44} {messages:>10,} msgs {seconds:8.2f} s {messages / seconds:>10,.0f} msg/s "
+        f"{per:6.2f} us/msg | heapq {bare / messages * 1e6:5.2f} us/event | "
+        f"ratio {seconds / bare:6.1f}"
+    )
+
+
+def network_path(messages: int) -> None:
+    """The message path alone: Network.send, its queue and delivery, with a no-op handler."""
+    model = FormationModel(n_agents=1, rng=0)
+    a = model.leader_agent
+    b = type(a)(model, a.position)
+    left = [messages]
+
+    def deliver(msg: Message) -> None:
+        left[0] -= 1
+        if left[0] > 0:
+            network.send(Message(Signal.R_MOVE, msg.receiver, msg.sender, ("join", 0)))
+
+    def after_batch() -> None:
+        """Nothing to do between deliveries here."""
+
+    # 64 hops per time unit, so that the step tick is a small share.
+    network = Network(model, lambda: 1.0 / 64, deliver, after_batch)
+    model.network = network
+    network.send(Message(Signal.R_MOVE, a, b, ("join", 0)))
+    t0 = time.perf_counter()
+    while not network.idle:
+        model.run_for(64.0)
+    seconds = time.perf_counter() - t0
+    bare = bare_heapq(messages)
+    print(
+        f"{'message path alone (Network, no-op handler)':44} {messages:>10,} msgs "
+        f"{seconds:8.2f} s {messages / seconds:>10,.0f} msg/s "
+        f"{seconds / messages * 1e6:6.2f} us/msg | heapq {bare / messages * 1e6:5.2f} "
+        f"us/event | ratio {seconds / bare:6.1f}"
+    )
+
+
+def main() -> None:
+    """Print the rate figures (``--quick``: smaller sizes, for a smoke check)."""
+    quick = "--quick" in sys.argv[1:]
+    n_full, n_big, budget = (200, 2_000, 50_000) if quick else (1_000, 10_000, 1_000_000)
+    print("## message rate: the model against a bare heapq loop (same process, same count)")
+    network_path(20_000 if quick else 200_000)
+    model_rate(f"one-sided wedge n={n_full:,}, whole run", one_sided_wedge(n_full), None)
+    model_rate(f"all at once n={n_big:,}, first {budget:,} msgs", all_at_once(n_big), budget)
+    print()
+
+
+if __name__ == "__main__":
+    main()

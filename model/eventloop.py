@@ -1,0 +1,128 @@
+"""The model's event loop: Mesa's clock and event list, with deliveries and ticks run inline.
+
+Mesa 3.5.1 dispatches every event through a weak reference and a Python ``__lt__`` heap, and
+its built-in ``step()`` tick is one more such event every time unit: for a protocol that
+sends one message per hop per time unit that is most of the cost. This loop advances
+``model.time`` exactly as ``Model._advance_time`` does, in the same order (time, priority,
+creation id), over three sources: Mesa's own event list (scripted arrivals, anything
+scheduled with ``schedule_event``), the network's next delivery instant (kept as a virtual
+event with a real Mesa creation id) and the step tick (run inline, counted in
+``model.steps``). Between advances both are handed back to Mesa as real events, so
+``mesa.batch_run``, the app and ``schedule_event`` callers see an ordinary Mesa model.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from heapq import heappop
+from time import perf_counter
+from typing import TYPE_CHECKING
+
+from mesa.model import _mesa_logger
+from mesa.time.events import Event, Priority
+
+if TYPE_CHECKING:
+    from model.model import FormationModel
+
+TICK = Priority.HIGH.value
+DEFAULT = Priority.DEFAULT.value
+INFINITY = float("inf")
+
+
+def next_event_id() -> int:
+    """A fresh Mesa event creation id (the tie-breaker of equal time and priority)."""
+    return next(Event._ids)
+
+
+class EventLoop:
+    """Runs a FormationModel's events in Mesa's order with the network and the tick inline."""
+
+    def __init__(self, model: FormationModel) -> None:
+        self.model = model
+        self.active = False
+        self._tick_time = INFINITY
+        self._tick_id = 0
+
+    def __enter__(self) -> EventLoop:
+        """Take the step tick and the network's delivery event out of Mesa's event list."""
+        model = self.model
+        gen = model._default_schedule
+        current = gen._current_event
+        if gen._active and not gen._paused and current is not None:
+            self._tick_time, self._tick_id = current.time, current.unique_id
+            current.cancel()
+            gen._current_event = None
+            gen._paused = True
+        else:
+            self._tick_time = INFINITY
+        model.network.go_virtual()
+        self.active = True
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        """Give the tick and the pending delivery back to Mesa as real events."""
+        model = self.model
+        self.active = False
+        model.network.go_real()
+        if self._tick_time != INFINITY:
+            gen = model._default_schedule
+            gen._paused = False
+            gen._schedule_next(self._tick_time)
+            gen._current_event.unique_id = self._tick_id
+
+    def advance(self, until: float) -> None:
+        """Process every event due at or before ``until`` in Mesa's order, then set the time."""
+        model = self.model
+        network = model.network
+        mesa_events = model._event_list._events
+        user_step = model._user_step
+        gen = model._default_schedule
+        while True:
+            while mesa_events and mesa_events[0]._canceled:
+                heappop(mesa_events)
+            head = mesa_events[0] if mesa_events else None
+            # The earliest of the three sources, by (time, priority, creation id).
+            kind = 0
+            best = (head.time, head.priority, head.unique_id) if head is not None else None
+            if self._tick_time <= until:
+                key = (self._tick_time, TICK, self._tick_id)
+                if best is None or key < best:
+                    kind, best = 1, key
+            due = network._event_time
+            if due <= until:
+                key = (due, DEFAULT, network._event_id)
+                if best is None or key < best:
+                    kind, best = 2, key
+            if best is None or best[0] > until:
+                break
+            if model.time != best[0]:
+                model.time = best[0]
+            if kind == 2:
+                network._deliver_due()
+            elif kind == 1:
+                model.steps += 1
+                if _mesa_logger.isEnabledFor(logging.INFO):
+                    _mesa_logger.info(f"Step {model.steps} at time {model.time}")
+                user_step()
+                gen._execution_count += 1
+                self._tick_time = best[0] + gen._get_interval()
+                self._tick_id = next_event_id()
+            else:
+                heappop(mesa_events).execute()
+        if model.time != until:
+            model.time = until
+
+    def run(self, horizon: Callable[[], float], deadline: float | None) -> bool:
+        """Step the model while it runs and its time is below ``horizon()``, as ``step()`` does.
+
+        Returns False when the wall-clock ``deadline`` (``time.perf_counter``) was passed.
+        """
+        model = self.model
+        while model.running:
+            if model.time >= horizon():
+                return True
+            self.advance(model.time + 1)
+            if deadline is not None and perf_counter() > deadline:
+                return False
+        return True
