@@ -6,8 +6,13 @@ Run: .venv/bin/python benchmarks/batch_vs_mesa.py [--workers N]
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
+from pathlib import Path
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import mesa
 
@@ -37,7 +42,11 @@ def main() -> None:
     """Time both on the grid and print the figures."""
     parser = argparse.ArgumentParser()
     parser.add_argument("--workers", type=int, default=1)
-    workers = parser.parse_args().workers
+    parser.add_argument("--quick", action="store_true", help="one seed instead of four")
+    args, _ = parser.parse_known_args()  # the flags of `python -m benchmarks` pass through
+    workers = args.workers
+    if args.quick:
+        SEEDS[:] = SEEDS[:1]
     sweep = parse_sweep(as_toml())
     t0 = time.perf_counter()
     results = mesa.batch_run(

@@ -1,6 +1,6 @@
 """Measured message counts of a join, a balance and each switch at n = 8, 64, 512.
 
-Run: .venv/bin/python benchmarks/message_counts.py [N ...]
+Run: .venv/bin/python benchmarks/message_counts.py [--quick] [N ...]
 """
 
 from __future__ import annotations
@@ -8,6 +8,10 @@ from __future__ import annotations
 import sys
 import time
 from collections import Counter
+from pathlib import Path
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from model import FormationModel, invariants
 
@@ -33,8 +37,12 @@ def sequential(n: int, formation: str, policy: str) -> FormationModel:
     )
 
 
-def main(sizes: list[int]) -> None:
-    """Print one table of measured counts per size."""
+def main(sizes: list[int] | None = None) -> None:
+    """Print one table of measured counts per size (default: the command line's, or 8, 64, 512)."""
+    if sizes is None:
+        args = sys.argv[1:]
+        sizes = [int(a) for a in args if not a.startswith("-")]
+        sizes = sizes or ([8, 64] if "--quick" in args else [8, 64, 512])
     for n in sizes:
         t0 = time.perf_counter()
         print(f"## n = {n}")
@@ -73,4 +81,4 @@ def main(sizes: list[int]) -> None:
 
 
 if __name__ == "__main__":
-    main([int(a) for a in sys.argv[1:]] or [8, 64, 512])
+    main()

@@ -2,8 +2,8 @@
 
 The worst case for the message count is the one-sided wedge: every newcomer meets the right
 end, so the k-th join's waves cross all k members. At n = 1,000 the whole run is measured;
-at n = 10,000 a whole run would take about an hour here, so a fixed budget of messages is
-measured instead (all 10,000 agents arrive at once, so every agent exists). Each ratio is of
+at n = 10,000 a whole run (about 5e7 messages) would take hours here, so only its first
+1,000,000 messages are (about its first 1,400 joins). Each ratio is of
 two figures taken in the same run: the model, then the same number of no-op events through
 a bare heapq loop (each event scheduling the next, as a wave's hops do).
 
@@ -62,21 +62,27 @@ def all_at_once(n: int) -> FormationModel:
 
 
 def run_budget(model: FormationModel, budget: int | None) -> float:
-    """Seconds to run to rest, or until ``budget`` messages were sent (step by step)."""
+    """Seconds to run to rest, or until ``budget`` messages were sent (checked every step)."""
     t0 = time.perf_counter()
     if budget is None:
         model.run_to_rest()
-    else:
+    elif getattr(model, "event_loop", None) is None:  # code from before the event loop
         while model.running and model.network.total < budget:
             model.step()
+    else:
+        with model.event_loop as loop:  # as run_to_rest steps, but stopping at the budget
+            while model.running and model.network.total < budget:
+                loop.advance(model.time + 1)
     return time.perf_counter() - t0
 
 
 def model_rate(label: str, model: FormationModel, budget: int | None) -> None:
     """Print the model's messages per second and its cost per message against heapq."""
+    before = bare_heapq(min(budget or 10**6, 10**6))
     seconds = run_budget(model, budget)
     messages = model.network.total
-    bare = bare_heapq(messages)
+    # The machine may be shared: the bare loop is timed just before and just after, averaged.
+    bare = (before / min(budget or 10**6, 10**6) * messages + bare_heapq(messages)) / 2
     per = seconds / messages * 1e6
     print(
         f"{label:44} {messages:>10,} msgs {seconds:8.2f} s {messages / seconds:>10,.0f} msg/s "
@@ -124,7 +130,9 @@ def main() -> None:
     print("## message rate: the model against a bare heapq loop (same process, same count)")
     network_path(20_000 if quick else 200_000)
     model_rate(f"one-sided wedge n={n_full:,}, whole run", one_sided_wedge(n_full), None)
-    model_rate(f"all at once n={n_big:,}, first {budget:,} msgs", all_at_once(n_big), budget)
+    model_rate(
+        f"one-sided wedge n={n_big:,}, first {budget:,} msgs", one_sided_wedge(n_big), budget
+    )
     print()
 
 

@@ -78,39 +78,47 @@ class EventLoop:
         mesa_events = model._event_list._events
         user_step = model._user_step
         gen = model._default_schedule
+        now = model.time
         while True:
             while mesa_events and mesa_events[0]._canceled:
                 heappop(mesa_events)
             head = mesa_events[0] if mesa_events else None
-            # The earliest of the three sources, by (time, priority, creation id).
+            due = network._event_time
+            # The common case first: the next delivery comes strictly before anything else.
+            if due <= until and due < self._tick_time and (head is None or due < head.time):
+                if now != due:
+                    model.time = now = due
+                network._deliver_due()
+                continue
+            # Otherwise the earliest of the three sources, by (time, priority, creation id).
             kind = 0
             best = (head.time, head.priority, head.unique_id) if head is not None else None
             if self._tick_time <= until:
                 key = (self._tick_time, TICK, self._tick_id)
                 if best is None or key < best:
                     kind, best = 1, key
-            due = network._event_time
             if due <= until:
                 key = (due, DEFAULT, network._event_id)
                 if best is None or key < best:
                     kind, best = 2, key
             if best is None or best[0] > until:
                 break
-            if model.time != best[0]:
-                model.time = best[0]
+            if now != best[0]:
+                model.time = now = best[0]
             if kind == 2:
                 network._deliver_due()
             elif kind == 1:
                 model.steps += 1
                 if _mesa_logger.isEnabledFor(logging.INFO):
-                    _mesa_logger.info(f"Step {model.steps} at time {model.time}")
+                    _mesa_logger.info(f"Step {model.steps} at time {now}")
                 user_step()
                 gen._execution_count += 1
-                self._tick_time = best[0] + gen._get_interval()
+                self._tick_time = now + gen._get_interval()
                 self._tick_id = next_event_id()
             else:
                 heappop(mesa_events).execute()
-        if model.time != until:
+                now = model.time  # (a callback may itself have moved the clock)
+        if now != until:
             model.time = until
 
     def run(self, horizon: Callable[[], float], deadline: float | None) -> bool:
