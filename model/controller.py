@@ -79,7 +79,7 @@ class Controller:
     def deliver(self, msg: Message) -> None:
         """A message reaches its receiver: fire its row, then any mail it was keeping."""
         agent = msg.receiver
-        before = _blocking(agent)
+        before = (agent.SF, agent.pending_side, agent.busy_with, agent.held)  # _blocking(agent)
         if self.fire(agent, msg) and agent.deferred and _blocking(agent) != before:
             self._drain(agent)
         if agent.is_leader:

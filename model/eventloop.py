@@ -30,9 +30,13 @@ DEFAULT = Priority.DEFAULT.value
 INFINITY = float("inf")
 
 
+#: Mesa's counter of event creation ids (the tie-breaker of equal time and priority).
+EVENT_IDS = Event._ids
+
+
 def next_event_id() -> int:
-    """A fresh Mesa event creation id (the tie-breaker of equal time and priority)."""
-    return next(Event._ids)
+    """A fresh Mesa event creation id, as a new Event would take."""
+    return next(EVENT_IDS)
 
 
 class EventLoop:
@@ -73,6 +77,22 @@ class EventLoop:
 
     def advance(self, until: float) -> None:
         """Process every event due at or before ``until`` in Mesa's order, then set the time."""
+        self._process(until, None, None)
+
+    def run(self, horizon: Callable[[], float], deadline: float | None) -> bool:
+        """Step the model while it runs and its time is below ``horizon()``, as ``step()`` does.
+
+        Returns False when the wall-clock ``deadline`` (``time.perf_counter``) was passed.
+        """
+        model = self.model
+        if not model.running or model.time >= horizon():
+            return True
+        return self._process(model.time + 1, horizon, deadline)
+
+    def _process(
+        self, until: float, horizon: Callable[[], float] | None, deadline: float | None
+    ) -> bool:
+        """Run events up to ``until``; with a horizon, go on one time unit at a time as ``run``."""
         model = self.model
         network = model.network
         mesa_events = model._event_list._events
@@ -102,7 +122,17 @@ class EventLoop:
                 if best is None or key < best:
                     kind, best = 2, key
             if best is None or best[0] > until:
-                break
+                if now != until:
+                    model.time = now = until
+                if horizon is None:
+                    return True
+                # Between two steps: what run_to_rest checked after each step() and before the next.
+                if deadline is not None and perf_counter() > deadline:
+                    return False
+                if not model.running or now >= horizon():
+                    return True
+                until = now + 1
+                continue
             if now != best[0]:
                 model.time = now = best[0]
             if kind == 2:
@@ -118,19 +148,3 @@ class EventLoop:
             else:
                 heappop(mesa_events).execute()
                 now = model.time  # (a callback may itself have moved the clock)
-        if now != until:
-            model.time = until
-
-    def run(self, horizon: Callable[[], float], deadline: float | None) -> bool:
-        """Step the model while it runs and its time is below ``horizon()``, as ``step()`` does.
-
-        Returns False when the wall-clock ``deadline`` (``time.perf_counter``) was passed.
-        """
-        model = self.model
-        while model.running:
-            if model.time >= horizon():
-                return True
-            self.advance(model.time + 1)
-            if deadline is not None and perf_counter() > deadline:
-                return False
-        return True

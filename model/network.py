@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
-import heapq
 import itertools
 import math
 from collections import Counter
 from collections.abc import Callable
+from heapq import heappop, heappush
 from typing import TYPE_CHECKING
 
 from mesa.time.events import Event
 
-from model.eventloop import next_event_id
+from model.eventloop import EVENT_IDS
 from model.messages import Message
 from model.state import NOT_MESSAGES, Signal
 
@@ -86,7 +86,7 @@ class Network:
         link = (id(message.sender), id(message.receiver))
         due = max(now + self._latency(), self._link_clock.get(link, now))
         self._link_clock[link] = due
-        heapq.heappush(self._queue, (due, next(self._seq), message))
+        heappush(self._queue, (due, next(self._seq), message))
         signal = message.signal
         if signal not in NOT_MESSAGES:
             self.total += 1
@@ -105,7 +105,7 @@ class Network:
             self._event = None
         self._event_time = due
         if self._virtual:
-            self._event_id = next_event_id()
+            self._event_id = next(EVENT_IDS)  # the id Mesa would give the event now
         else:
             self._event = self._model.schedule_event(self._deliver_due, at=due)
 
@@ -133,7 +133,7 @@ class Network:
         now = self._model.time
         queue = self._queue
         while queue and queue[0][0] <= now:
-            _, _, message = heapq.heappop(queue)
+            _, _, message = heappop(queue)
             self.last_delivery = now
             self._deliver(message)
         # Messages sent while delivering may have scheduled a later event than the earliest
