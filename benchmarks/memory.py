@@ -2,9 +2,9 @@
 
 Cases: the one-sided wedge at n = 1,000 (whole run) and n = 10,000 (its first messages only,
 as in message_rate); and n = 10,000 agents arriving at once (all of them exist from t = 0,
-each with its pending request), run for its first messages. The baseline is the same
-process with the model imported and nothing run; memory grows O(n) when the per-agent
-share stays flat from 10^3 to 10^4.
+each with its pending request), run for its first messages. Peak RSS includes the imports
+(Mesa, numpy, pandas: most of it, see the baseline, which runs nothing); the RSS before and
+after the run shows what the run itself holds, and per agent it stays flat when memory is O(n).
 
 Run: .venv/bin/python -m benchmarks memory   (or benchmarks/memory.py [--quick])
 """
@@ -20,9 +20,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 CHILD = """
 import json, resource, sys, time
+import psutil
 sys.path.insert(0, {root!r})
 from benchmarks.message_rate import all_at_once, one_sided_wedge, run_budget
 kind, n, budget = {kind!r}, {n!r}, {budget!r}
+start_rss = psutil.Process().memory_info().rss / 2**20
 t0 = time.perf_counter()
 if kind == "baseline":
     model = None
@@ -33,6 +35,8 @@ wall = time.perf_counter() - t0
 print(json.dumps({{
     "wall": wall,
     "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    "start_mb": start_rss,
+    "end_mb": psutil.Process().memory_info().rss / 2**20,
     "messages": 0 if model is None else model.network.total,
     "agents": 0 if model is None else len(model.agents),
     "members": 0 if model is None else len(model.members),
@@ -70,16 +74,14 @@ def main() -> None:
         ),
     ]
     print("## wall time and peak RSS, one fresh process per case")
-    base = None
     for label, kind, n, budget in cases:
         r = measure(kind, n, budget)
-        base = r["rss_mb"] if base is None else base
-        extra = r["rss_mb"] - base
-        per_agent = f"{extra * 1024 / r['agents']:6.2f} KB/agent" if r["agents"] else ""
+        grew = r["end_mb"] - r["start_mb"]
+        per_agent = f"{grew * 1024 / r['agents']:6.2f} KB/agent" if r["agents"] else ""
         print(
-            f"{label:44} {r['wall']:8.2f} s  peak RSS {r['rss_mb']:7.1f} MB "
-            f"(+{extra:6.1f} MB over baseline)  agents {r['agents']:>6,} "
-            f"msgs {r['messages']:>10,}  {per_agent}"
+            f"{label:44} {r['wall']:8.2f} s  peak RSS {r['rss_mb']:7.1f} MB  "
+            f"RSS {r['start_mb']:6.1f} -> {r['end_mb']:6.1f} MB over the run  "
+            f"agents {r['agents']:>6,}  msgs {r['messages']:>10,}  {per_agent}"
         )
     print()
 

@@ -61,6 +61,9 @@ def all_at_once(n: int) -> FormationModel:
     )
 
 
+CHUNK = 20_000  # messages between two slices of the bare loop
+
+
 def run_budget(model: FormationModel, budget: int | None) -> float:
     """Seconds to run to rest, or until ``budget`` messages were sent (checked every step)."""
     t0 = time.perf_counter()
@@ -76,13 +79,29 @@ def run_budget(model: FormationModel, budget: int | None) -> float:
     return time.perf_counter() - t0
 
 
+def interleaved(model: FormationModel, budget: int | None) -> tuple[float, float]:
+    """Model seconds and bare-loop seconds for the same messages, timed in alternation.
+
+    The model runs CHUNK messages at a time, each followed by as many events of the bare
+    loop, so that both see the same load on a shared machine. Without a budget the model runs
+    to rest (the same steps as run_to_rest, which the golden tests pin down).
+    """
+    model_s = bare_s = 0.0
+    done = 0
+    target = budget if budget is not None else float("inf")
+    while model.running and done < target:
+        model_s += run_budget(model, min(done + CHUNK, target))
+        sent = model.network.total - done
+        done = model.network.total
+        if sent > 0:
+            bare_s += bare_heapq(sent)
+    return model_s, bare_s
+
+
 def model_rate(label: str, model: FormationModel, budget: int | None) -> None:
     """Print the model's messages per second and its cost per message against heapq."""
-    before = bare_heapq(min(budget or 10**6, 10**6))
-    seconds = run_budget(model, budget)
+    seconds, bare = interleaved(model, budget)
     messages = model.network.total
-    # The machine may be shared: the bare loop is timed just before and just after, averaged.
-    bare = (before / min(budget or 10**6, 10**6) * messages + bare_heapq(messages)) / 2
     per = seconds / messages * 1e6
     print(
         f"{label:44} {messages:>10,} msgs {seconds:8.2f} s {messages / seconds:>10,.0f} msg/s "
@@ -110,11 +129,13 @@ def network_path(messages: int) -> None:
     network = Network(model, lambda: 1.0 / 64, deliver, after_batch)
     model.network = network
     network.send(Message(Signal.R_MOVE, a, b, ("join", 0)))
-    t0 = time.perf_counter()
-    while not network.idle:
+    seconds = bare = 0.0
+    while not network.idle:  # in alternation with the bare loop, as in interleaved()
+        sent = network.total
+        t0 = time.perf_counter()
         model.run_for(64.0)
-    seconds = time.perf_counter() - t0
-    bare = bare_heapq(messages)
+        seconds += time.perf_counter() - t0
+        bare += bare_heapq(network.total - sent)
     print(
         f"{'message path alone (Network, no-op handler)':44} {messages:>10,} msgs "
         f"{seconds:8.2f} s {messages / seconds:>10,.0f} msg/s "

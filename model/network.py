@@ -59,6 +59,7 @@ class Network:
         self._queue: list[tuple[float, int, Message]] = []
         self._seq = itertools.count()
         self._link_clock: dict[tuple[int, int], float] = {}
+        self._prune_at = 4096
         self._event: Event | None = None
         self._event_time = math.inf
         self._event_id = 0
@@ -140,6 +141,9 @@ class Network:
         # message still waiting: the next delivery is always at the head of the queue.
         if queue and queue[0][0] < self._event_time:
             self._wake_at(queue[0][0])
-        if len(self._link_clock) > 4096:
+        if len(self._link_clock) > self._prune_at:
+            # A link whose last message is delivered constrains nothing: drop it. The next
+            # prune waits until the table has doubled, so pruning stays O(1) per message.
             self._link_clock = {k: v for k, v in self._link_clock.items() if v > now}
+            self._prune_at = max(4096, 2 * len(self._link_clock))
         self._after_batch()
