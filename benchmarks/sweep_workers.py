@@ -18,13 +18,15 @@ if __package__ in (None, ""):
 
 from batch import load_sweep, read_table, run_sweep
 
+SWEEP_FILE = Path(__file__).resolve().parents[1] / "batch" / "sweeps" / "default.toml"
+
 #: The last measurement (1,350 runs; the machine was doing other work too).
 LAST_MEASURED = {"1 worker": 1359.2, "2 workers": 761.7}
 
 
 def timed(workers: int, out: str) -> float:
     """Wall seconds of the default sweep on this many local workers."""
-    sweep = load_sweep(Path(__file__).resolve().parents[1] / "batch" / "sweeps" / "default.toml")
+    sweep = load_sweep(SWEEP_FILE)
     t0 = time.perf_counter()
     run_sweep(sweep, out, workers=workers, progress=False)
     return time.perf_counter() - t0
