@@ -64,7 +64,7 @@ class FormationAgent(ContinuousSpaceAgent):
         self.pending_sends: list[Message] = []
         self.last_counted_join = -1
         # Where the agent is: a frame offset once in formation, a world point while free.
-        self.offset: list[float] | None = None
+        self._offset: list[float] | None = None
         self.world_pos = np.asarray(world_pos, dtype=float)
         self._motion_from: tuple[float, float] = (0.0, 0.0)
         self._motion_start = 0.0
@@ -140,6 +140,21 @@ class FormationAgent(ContinuousSpaceAgent):
         )
 
     # --- motion ----------------------------------------------------------------------
+    @property
+    def offset(self) -> list[float] | None:
+        """The frame offset (x, y) in units of d; None while free."""
+        waves = self.model.waves
+        if waves is not None and waves.owns:
+            waves.release()  # the wave engine keeps offsets in bulk until someone looks
+        return self._offset
+
+    @offset.setter
+    def offset(self, value: list[float] | None) -> None:
+        waves = self.model.waves
+        if waves is not None and waves.owns:
+            waves.release()
+        self._offset = value
+
     def place(self, offset: tuple[float, float]) -> None:
         """Take a slot: the first offset of a newcomer (it moves there from where it was)."""
         model = self.model

@@ -31,6 +31,7 @@ from model.scenario import (
     read_scenario,
 )
 from model.shape import slot_errors
+from model.waves import WaveEngine, check_engine
 from model.state import Formation, Role, Signal, Status
 
 SNAPSHOT_SCHEMA = 1
@@ -64,6 +65,8 @@ class FormationModel(Model):
         timed_moves: actions take distance / fv instead of completing at once (needs fv > 0).
         trace: keep a record of every message sent (``model.network.trace``).
         rng: seed of the model's random number generator.
+        engine: ``messages`` (every message delivered) or ``waves`` (joins that overlap
+            nothing applied in bulk, same results; docs/protocol.md section 9).
     """
 
     def __init__(
@@ -83,6 +86,7 @@ class FormationModel(Model):
         timed_moves: bool = False,
         trace: bool = False,
         rng: int | None = None,
+        engine: str = "messages",
     ) -> None:
         self.formation = parse_formation(formation)
         check_number(latency, "latency", strict=True)
@@ -103,6 +107,7 @@ class FormationModel(Model):
             raise ValueError(f"timed_moves {timed_moves!r}: expected true or false")
         if not isinstance(trace, bool):
             raise ValueError(f"trace {trace!r}: expected true or false")
+        self.engine = check_engine(engine, latency_model, timed_moves, trace)
         if rng is not None and (isinstance(rng, bool) or not isinstance(rng, int)):
             raise ValueError(f"rng {rng!r}: expected an integer seed or None")
         script = self._script_from(n_agents, arrival, arrival_interval, switches, events)
@@ -117,6 +122,7 @@ class FormationModel(Model):
         self._ordered_formation = self.formation  # the shape of the last order given so far
 
         super().__init__(rng=rng)
+        self.waves = WaveEngine(self) if self.engine == "waves" else None
         self.spacing = float(spacing)
         self.latency = float(latency)
         self.formation_velocity = float(formation_velocity)
@@ -247,6 +253,8 @@ class FormationModel(Model):
         agent.arrival_time = self.time
         self._arrivals_made += 1
         cause = ("join", agent.join_index)
+        if self.waves is not None and self.waves.try_join(agent, member):
+            return
         self.controller.fire(agent, Message(Signal.DISCOVERED, member, agent, cause))
 
     def resolve(self, selector: Selector) -> FormationAgent:
@@ -260,6 +268,9 @@ class FormationModel(Model):
         return self._walk("left" if selector.name == "left_end" else "right", len(self.members))
 
     def _walk(self, side: str, steps: int) -> FormationAgent:
+        found = None if self.waves is None else self.waves.walk(side, steps)
+        if found is not None:
+            return found
         current = self.leader_agent
         for _ in range(min(steps, len(self.members))):
             nxt = current.neighbour(side)
@@ -290,6 +301,8 @@ class FormationModel(Model):
 
     def arrive_now(self, selector: str | Mapping[str, Any] = "random") -> None:
         """Bring one more free agent in now, meeting the member the selector names."""
+        if self.waves is not None:
+            self.waves.check_idle("arrive_now")
         self._arrive(parse_selector(selector, "arrive_now"))
         self.n_arrivals += 1
         self.running = True
@@ -297,6 +310,8 @@ class FormationModel(Model):
     def order_switch(self, formation: str) -> None:
         """Tell the leader now to switch to another formation (runs on at the next step)."""
         target = parse_formation(formation)
+        if self.waves is not None:
+            self.waves.check_idle(f"order_switch({str(target)!r})")
         later = [e for e in self._script if e.switch is not None]
         try:
             check_switch_sequence(
@@ -405,6 +420,7 @@ class FormationModel(Model):
             and not self._waiting_arrivals
             and not self._pending_orders
             and self.time >= self._motion_end
+            and (self.waves is None or not self.waves.busy)
         )
 
     def stalled_agents(self) -> list[FormationAgent]:
@@ -448,7 +464,10 @@ class FormationModel(Model):
             horizon = self.default_max_time() if max_time is None else max_time
             if self.time >= horizon:
                 break
-            self.step()
+            if self.waves is None:
+                self.step()
+            else:
+                self.waves.advance(horizon)
             if deadline is not None and time.perf_counter() > deadline:
                 raise TimeoutError(
                     f"time limit {time_limit:g} s reached at model time {self.time:g}"
