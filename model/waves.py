@@ -63,25 +63,42 @@ class HopClock:
     def __init__(self, t0: float, latency: float, hops: int) -> None:
         self.t0, self.latency = t0, latency
         self._times: np.ndarray | None = None
-        if not self._exact(t0, latency, hops):
+        if not exact_sums(t0, latency, hops):
             steps = np.full(hops + 1, latency)
             steps[0] = t0
             self._times = np.add.accumulate(steps)  # sequential, like t = t + latency
-
-    @staticmethod
-    def _exact(t0: float, latency: float, hops: int) -> bool:
-        """True when every partial sum t0 + k*latency is a float (dyadic values, no rounding)."""
-        lat, start = Fraction(latency), Fraction(t0)
-        denominator = max(lat.denominator, start.denominator)
-        if denominator & (denominator - 1):
-            return False
-        return (start + hops * lat) * denominator < 2**53
 
     def at(self, k: int) -> float:
         """The time of hop k."""
         if self._times is None:
             return self.t0 + k * self.latency
         return float(self._times[k])
+
+
+def _dyadic_denominator(value: float) -> int | None:
+    """The denominator of a float if it is a power of two (always, for finite floats)."""
+    den = Fraction(value).denominator
+    return den if not den & (den - 1) else None
+
+
+_LATENCY_DENOMINATOR: dict[float, int | None] = {}
+
+
+def exact_sums(t0: float, latency: float, hops: int) -> bool:
+    """True when every partial sum t0 + k*latency is a float, so no addition rounds."""
+    den = _LATENCY_DENOMINATOR.get(latency)
+    if den is None:
+        den = _LATENCY_DENOMINATOR.setdefault(latency, _dyadic_denominator(latency) or 0)
+    if not den:
+        return False
+    scaled = t0 * den  # exact: den is a power of two
+    if not scaled.is_integer():
+        start = _dyadic_denominator(t0)
+        if start is None:
+            return False
+        den = max(den, start)
+        scaled = t0 * den
+    return scaled + hops * (latency * den) < 2**53
 
 
 class WaveEngine:
@@ -405,8 +422,8 @@ class WaveEngine:
         outer_nb = self._at(i_met + js)
 
         # --- messages and rows of the join (docs/protocol.md section 7) -----------------
-        answer = Signal.ANSWER_B if met_is_leader else (
-            Signal.ANSWER_D if met_left else Signal.ANSWER_C
+        answer = (
+            Signal.ANSWER_B if met_is_leader else (Signal.ANSWER_D if met_left else Signal.ANSWER_C)
         )
         row = "c" if met_is_leader else ("e" if met_left else "d")
         fired["b"] += 1
@@ -428,10 +445,9 @@ class WaveEngine:
             move_row = "s"
         for label, k in (*rows, (move_row, outer)):
             _add(fired, label, k)
-        sent = Counter({Signal.REQUEST_INFO: 1, answer: 1, forward: j + 1 + other})
-        _add(sent, Signal.SPLIT, s)
-        _add(sent, Signal.SPLIT_ACK, s)
-        _add(sent, move, outer)
+        sent = [(Signal.REQUEST_INFO, 1), (answer, 1), (forward, j + 1 + other), (move, outer)]
+        if s:
+            sent += [(Signal.SPLIT, 1), (Signal.SPLIT_ACK, 1)]
         self._count(sent, cause)
 
         # --- the newcomer takes its place --------------------------------------------
@@ -516,10 +532,11 @@ class WaveEngine:
         fired["z" if right else "y"] += 1
         _add(fired, "y" if right else "z", 1 if second is not None else 0)
         _add(fired, "r", (first_light is not None) + (third is not None))
-        sent: Counter = Counter()
-        sent[Signal.R_BALANCE if right else Signal.L_BALANCE] = h if wedge else 1
-        sent[Signal.LR_UPDATE] = 1 + (second is not None)
-        _add(sent, Signal.UPDATE, (first_light is not None) + (third is not None))
+        sent = [
+            (Signal.R_BALANCE if right else Signal.L_BALANCE, h if wedge else 1),
+            (Signal.LR_UPDATE, 1 + (second is not None)),
+            (Signal.UPDATE, (first_light is not None) + (third is not None)),
+        ]
         self._count(sent, cause)
         # received: the balance wave, then LR-Update and Update
         if wedge:
@@ -547,13 +564,16 @@ class WaveEngine:
         self._move_side(new_leader.unique_id, 0)
         self.c = c + hs
 
-    def _count(self, sent: Counter, cause: tuple[str, int]) -> None:
+    def _count(self, sent: list[tuple[Signal, int]], cause: tuple[str, int]) -> None:
         """Count messages as the network does at sending."""
         net = self.model.network
-        total = sum(sent.values())
+        by_signal = net.by_signal
+        total = 0
+        for signal, k in sent:
+            if k:
+                by_signal[signal.value] += k
+                total += k
         net.total += total
-        for signal, k in sent.items():
-            _add(net.by_signal, str(signal), k)
         net.by_cause[cause] += total
 
 

@@ -1,0 +1,155 @@
+"""The wave engine gives exactly the per-message engine's results (docs/protocol.md section 9)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from model import FormationModel, invariants
+
+POLICIES = ["random", "leader", "left_end", "right_end", "alternate_ends"]
+FORMATIONS = ["wedge", "line", "column"]
+
+
+def both(**params: Any) -> tuple[FormationModel, FormationModel]:
+    """The same scenario run to rest by both engines."""
+    runs = []
+    for engine in ("messages", "waves"):
+        model = FormationModel(engine=engine, **params)
+        model.run_to_rest()
+        runs.append(model)
+    return runs[0], runs[1]
+
+
+def assert_same(messages: FormationModel, waves: FormationModel) -> None:
+    """Snapshot, per-signal and per-cause counts and rule firings agree exactly."""
+    snap_m, snap_w = messages.snapshot(), waves.snapshot()
+    assert snap_w["metrics"] == snap_m["metrics"]
+    assert snap_w["joins"] == snap_m["joins"]
+    assert snap_w == snap_m
+    assert waves.network.by_cause == messages.network.by_cause
+    assert dict(waves.network.received) == dict(messages.network.received)
+    assert waves.controller.fired == messages.controller.fired
+    assert invariants.violations(snap_w) == []
+
+
+@st.composite
+def scenarios(draw: st.DrawFn) -> dict[str, Any]:
+    """Random sequential (mostly) and overlapping scenarios, small n with a few near 300."""
+    large = draw(st.integers(0, 19)) == 0
+    n = draw(st.integers(250, 300)) if large else draw(st.integers(1, 40))
+    formation = draw(st.sampled_from(FORMATIONS))
+    params: dict[str, Any] = {
+        "n_agents": n,
+        "formation": formation,
+        "arrival": draw(st.sampled_from(POLICIES)),
+        "sequential": large or draw(st.integers(0, 4)) > 0,
+        "arrival_interval": draw(st.sampled_from([0.0, 0.5, 1.0, 3.0, 7.3, 40.0])),
+        "latency": draw(st.sampled_from([1.0, 0.25, 0.3, 0.7, 2.0])),
+        "spacing": draw(st.sampled_from([1.0, 0.37, 2.5])),
+        "rng": draw(st.integers(0, 2**16)),
+    }
+    if not large and draw(st.integers(0, 3)) == 0:
+        target = draw(st.sampled_from([f for f in FORMATIONS if f != formation]))
+        params["switches"] = [f"{target}@{draw(st.integers(0, 300))}"]
+    return params
+
+
+@settings(max_examples=45, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_waves_match_messages_on_random_scenarios(params):
+    messages, waves = both(**params)
+    assert_same(messages, waves)
+
+
+@pytest.mark.parametrize("formation", FORMATIONS)
+@pytest.mark.parametrize("policy", POLICIES)
+def test_sequential_joins_are_all_applied_in_bulk(formation, policy):
+    messages, waves = both(n_agents=30, formation=formation, arrival=policy, sequential=True, rng=3)
+    assert waves.waves.episodes == 29 and waves.waves.fallbacks == 0
+    assert_same(messages, waves)
+
+
+def test_overlapping_joins_fall_back_to_messages():
+    messages, waves = both(n_agents=25, arrival="random", arrival_interval=0.0, rng=1)
+    assert waves.waves.fallbacks > 0
+    assert_same(messages, waves)
+
+
+def test_the_message_engine_continues_from_wave_built_joins_through_switches():
+    messages, waves = both(
+        n_agents=40,
+        formation="wedge",
+        arrival="random",
+        sequential=True,
+        arrival_interval=2.0,
+        switches=["column@300", "line@700", "wedge@1100"],
+        rng=7,
+    )
+    assert waves.waves.episodes > 0 and waves.waves.fallbacks > 0
+    assert waves.switches == 3
+    assert_same(messages, waves)
+
+
+def test_order_switch_after_a_wave_built_formation_matches():
+    runs = []
+    for engine in ("messages", "waves"):
+        model = FormationModel(
+            n_agents=20, arrival="right_end", sequential=True, rng=2, engine=engine
+        )
+        model.run_to_rest()
+        model.order_switch("column")
+        model.run_to_rest()
+        model.arrive_now("left_end")
+        model.run_to_rest()
+        runs.append(model)
+    assert_same(*runs)
+
+
+def test_idle_time_between_sequential_arrivals_costs_no_ticks():
+    messages, waves = both(
+        n_agents=60, arrival="right_end", sequential=True, arrival_interval=50.0, rng=0
+    )
+    assert waves.time == messages.time
+    assert messages.steps >= messages.time - 1
+    assert waves.steps <= 5 * 60, "a few ticks per join, not one per time unit"
+
+
+def test_offsets_are_written_back_when_looked_at():
+    model = FormationModel(n_agents=12, arrival="random", sequential=True, rng=4, engine="waves")
+    model.run_to_rest()
+    assert model.waves.owns, "the bulk state stays in the arrays until someone looks"
+    offsets = {a.unique_id: tuple(a.offset) for a in model.members}
+    assert not model.waves.owns
+    reference = FormationModel(n_agents=12, arrival="random", sequential=True, rng=4)
+    reference.run_to_rest()
+    assert offsets == {a.unique_id: tuple(a.offset) for a in reference.members}
+
+
+@pytest.mark.parametrize(
+    ("params", "named"),
+    [
+        ({"engine": "bulk"}, "engine 'bulk'"),
+        ({"engine": "waves", "latency_model": "uniform"}, "latency_model 'uniform'"),
+        ({"engine": "waves", "latency_model": "exponential"}, "latency_model 'exponential'"),
+        ({"engine": "waves", "timed_moves": True, "formation_velocity": 1.0}, "timed_moves"),
+        ({"engine": "waves", "trace": True}, "trace=True"),
+    ],
+)
+def test_bad_engine_combinations_are_refused_in_one_line(params, named):
+    with pytest.raises(ValueError, match=named) as info:
+        FormationModel(n_agents=3, **params)
+    assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("call", ["arrive_now", "order_switch"])
+def test_outside_calls_during_an_applied_join_are_refused(call):
+    model = FormationModel(n_agents=2, arrival="leader", arrival_interval=5.0, engine="waves")
+    model.run_for(5.5)  # the join at t=5 is applied, its last message is due at t=8
+    assert model.waves.busy
+    with pytest.raises(ValueError, match="engine 'waves' has a join in flight") as info:
+        model.arrive_now("leader") if call == "arrive_now" else model.order_switch("line")
+    assert "\n" not in str(info.value)
