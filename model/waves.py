@@ -295,7 +295,8 @@ class WaveEngine:
         others = [e.time for e in ahead if e is not tick_event]
         if not others:
             return
-        target = min(math.ceil(others[0]), max(math.ceil(horizon), math.floor(now) + 1))
+        # the first tick after the next event sees it; those before it see what this one saw
+        target = min(math.floor(others[0]) + 1, max(math.ceil(horizon), math.floor(now) + 1))
         if target <= tick_event.time:
             return
         tick_event.cancel()
