@@ -1,8 +1,8 @@
-"""Wall time, CPU time (of the run, imports excluded) and peak RSS of sequential wedge assembly with the wave engine.
+"""Wall time, CPU time and peak RSS of one-at-a-time wedge assembly with the wave engine.
 
-Each run is a fresh process (peak RSS is per run): the wave engine at n = 10^3, 10^4, 10^5
-with one-sided worst-case arrivals (``right_end``) and ``random`` ones, and the per-message
-engine at n = 10^3 for the ratio.
+Each run is a fresh process, so peak RSS is per run; CPU time excludes the imports. The wave
+engine at n = 10^3, 10^4, 10^5 with one-sided worst-case arrivals (``right_end``) and
+``random`` ones, and the per-message engine at n = 10^3 for the ratio.
 
 Run: .venv/bin/python benchmarks/wave_scale.py [N ...]
 """

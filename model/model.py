@@ -31,8 +31,8 @@ from model.scenario import (
     read_scenario,
 )
 from model.shape import slot_errors
-from model.waves import WaveEngine, check_engine
 from model.state import Formation, Role, Signal, Status
+from model.waves import WaveEngine, check_engine
 
 SNAPSHOT_SCHEMA = 1
 MET_ROLE = {
