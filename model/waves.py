@@ -171,8 +171,16 @@ class WaveEngine:
         return x, y, r
 
     def _one(self, uid: int) -> tuple[float, float, int]:
-        x, y, r = self._actual(uid)
-        return float(x), float(y), int(r)
+        """``_actual`` for one agent, in plain Python numbers."""
+        side = int(self.side[uid])
+        k = (int(self.pos[uid]) - int(self.idx0[uid])) * side
+        f = self.formation
+        dx = 0 if f is Formation.COLUMN else side * k
+        dy = 0 if f is Formation.LINE else -k
+        x = float(self.x0[uid]) + dx
+        y = float(self.y0[uid]) + self.y_all + self.y_side[side + 1] + dy
+        r = int(self.r0[uid]) + self.r_all + self.r_side[side + 1]
+        return x, y, r
 
     def _set(self, uid: int, side: int, x: float, y: float, r: int) -> None:
         """Give an agent actual values on a side (the lazy bases absorb the accumulators)."""
@@ -485,15 +493,17 @@ class WaveEngine:
         i_met = int(self.pos[member.unique_id])
         chain = self.chain
         if met_left:
-            seg = slice(self.lo - 1, i_met - 1)
-            chain[seg] = chain[self.lo : i_met].copy()
-            self.pos[chain[seg]] -= 1
+            if outer:
+                seg = slice(self.lo - 1, i_met - 1)
+                chain[seg] = chain[self.lo : i_met].copy()
+                self.pos[chain[seg]] -= 1
             self.lo -= 1
             i_new = i_met - 1
         else:
-            seg = slice(i_met + 2, self.hi + 1)
-            chain[seg] = chain[i_met + 1 : self.hi].copy()
-            self.pos[chain[seg]] += 1
+            if outer:
+                seg = slice(i_met + 2, self.hi + 1)
+                chain[seg] = chain[i_met + 1 : self.hi].copy()
+                self.pos[chain[seg]] += 1
             self.hi += 1
             i_new = i_met + 1
         chain[i_new] = uid
