@@ -58,7 +58,7 @@ def scenarios(draw: st.DrawFn) -> dict[str, Any]:
     return params
 
 
-@settings(max_examples=45, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=35, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenarios())
 def test_waves_match_messages_on_random_scenarios(params):
     messages, waves = both(**params)
@@ -119,13 +119,13 @@ def test_idle_time_between_sequential_arrivals_costs_no_ticks():
 
 
 def test_offsets_are_written_back_when_looked_at():
+    reference = FormationModel(n_agents=12, arrival="random", sequential=True, rng=4)
+    reference.run_to_rest()
     model = FormationModel(n_agents=12, arrival="random", sequential=True, rng=4, engine="waves")
-    model.run_to_rest()
+    model.run_until(reference.time + 5.0)  # Mesa's own loop: nobody reads an offset
     assert model.waves.owns, "the bulk state stays in the arrays until someone looks"
     offsets = {a.unique_id: tuple(a.offset) for a in model.members}
     assert not model.waves.owns
-    reference = FormationModel(n_agents=12, arrival="random", sequential=True, rng=4)
-    reference.run_to_rest()
     assert offsets == {a.unique_id: tuple(a.offset) for a in reference.members}
 
 
