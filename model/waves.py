@@ -113,11 +113,12 @@ class WaveEngine:
         self.fallbacks = 0
         self._stamp: tuple = ()
         self._end_event = None
+        self._walked: tuple[FormationAgent | None, int] = (None, -1)
         # the chain, left end to right end, in a buffer that grows at both ends
-        self.chain = np.zeros(0, dtype=np.int64)
+        self.chain = np.zeros(0, dtype=np.int32)
         self.lo = self.hi = self.c = 0
-        # per agent (indexed by unique_id): lazy offsets and received counts
-        self.pos = np.zeros(0, dtype=np.int64)
+        # per agent (indexed by unique_id): lazy offsets and received counts; an agent's chain
+        # index is found in the chain when needed, so a shift of the chain touches nothing else
         self.idx0 = np.zeros(0, dtype=np.int64)
         self.side = np.zeros(0, dtype=np.int64)
         self.x0 = np.zeros(0)
@@ -147,7 +148,7 @@ class WaveEngine:
             return
         self.owns = False
         uids = self.chain[self.lo : self.hi]
-        x, y, r = self._actual(uids)
+        x, y, r = self._actual(uids, np.arange(self.lo, self.hi))
         agent_at = self.agent_at
         for uid, xx, yy in zip(uids.tolist(), x.tolist(), y.tolist(), strict=True):
             agent_at[uid]._offset = [xx, yy]
@@ -156,10 +157,10 @@ class WaveEngine:
             if rr:
                 received[uid] += rr
 
-    def _actual(self, uids: np.ndarray | int) -> tuple:
-        """Offsets x, y and messages received since the load, for agents (array or one id)."""
+    def _actual(self, uids: np.ndarray, index: np.ndarray) -> tuple:
+        """Offsets x, y and messages received since the load, for agents at chain indexes."""
         side = self.side[uids]
-        k = (self.pos[uids] - self.idx0[uids]) * side
+        k = (index - self.idx0[uids]) * side
         f = self.formation
         dx = 0 if f is Formation.COLUMN else side * k
         dy = 0 if f is Formation.LINE else -k
@@ -170,10 +171,10 @@ class WaveEngine:
         r = self.r0[uids] + self.r_all + r_side
         return x, y, r
 
-    def _one(self, uid: int) -> tuple[float, float, int]:
+    def _one(self, uid: int, index: int) -> tuple[float, float, int]:
         """``_actual`` for one agent, in plain Python numbers."""
         side = int(self.side[uid])
-        k = (int(self.pos[uid]) - int(self.idx0[uid])) * side
+        k = (index - int(self.idx0[uid])) * side
         f = self.formation
         dx = 0 if f is Formation.COLUMN else side * k
         dy = 0 if f is Formation.LINE else -k
@@ -182,24 +183,29 @@ class WaveEngine:
         r = int(self.r0[uid]) + self.r_all + self.r_side[side + 1]
         return x, y, r
 
-    def _set(self, uid: int, side: int, x: float, y: float, r: int) -> None:
+    def _set(self, uid: int, index: int, side: int, x: float, y: float, r: int) -> None:
         """Give an agent actual values on a side (the lazy bases absorb the accumulators)."""
         self.side[uid] = side
-        self.idx0[uid] = self.pos[uid]
+        self.idx0[uid] = index
         self.x0[uid] = x
         self.y0[uid] = y - self.y_all - self.y_side[side + 1]
         self.r0[uid] = r - self.r_all - self.r_side[side + 1]
 
-    def _move_side(self, uid: int, side: int) -> None:
-        x, y, r = self._one(uid)
-        self._set(uid, side, x, y, r)
+    def _move_side(self, uid: int, index: int, side: int) -> None:
+        x, y, r = self._one(uid, index)
+        self._set(uid, index, side, x, y, r)
+
+    def _index(self, agent: FormationAgent) -> int:
+        """The chain index of a member (a search: indexes shift with every insertion)."""
+        hits = np.flatnonzero(self.chain[self.lo : self.hi] == agent.unique_id)
+        return self.lo + int(hits[0]) if len(hits) else -1
 
     def _grow_slots(self, uid: int) -> None:
-        size = len(self.pos)
+        size = len(self.idx0)
         if uid < size:
             return
         new = max(2 * size, uid + 1, 64)
-        for name in ("pos", "idx0", "side", "x0", "y0", "r0"):
+        for name in ("idx0", "side", "x0", "y0", "r0"):
             old = getattr(self, name)
             grown = np.zeros(new, dtype=old.dtype)
             grown[:size] = old
@@ -222,7 +228,7 @@ class WaveEngine:
         members = [*reversed(lefts), leader, *rights]
         room = 2 * (model.n_arrivals + 2) + 8
         cap = len(members) + 2 * room
-        self.chain = np.zeros(cap, dtype=np.int64)
+        self.chain = np.zeros(cap, dtype=np.int32)
         self.lo = room
         self.hi = room + len(members)
         self.c = room + len(lefts)
@@ -230,8 +236,7 @@ class WaveEngine:
         self._grow_slots(max(uids))
         self.chain[self.lo : self.hi] = uids
         idx = np.asarray(uids)
-        self.pos[idx] = np.arange(self.lo, self.hi)
-        self.idx0[idx] = self.pos[idx]
+        self.idx0[idx] = np.arange(self.lo, self.hi)
         self.side[idx] = [-1] * len(lefts) + [0] + [1] * len(rights)
         self.x0[idx] = [m._offset[0] for m in members]
         self.y0[idx] = [m._offset[1] for m in members]
@@ -243,20 +248,19 @@ class WaveEngine:
         self.formation = leader.F
         self.owns = True
 
-    def _ensure_room(self) -> None:
-        """Recentre the chain in a larger buffer when an end is reached."""
+    def _ensure_room(self) -> int:
+        """Recentre the chain in a larger buffer when an end is reached; the index shift."""
         if self.lo > 0 and self.hi < len(self.chain):
-            return
+            return 0
         n = self.hi - self.lo
         cap = 2 * len(self.chain) + 8
         start = (cap - n) // 2
         shift = start - self.lo
-        chain = np.zeros(cap, dtype=np.int64)
+        chain = np.zeros(cap, dtype=np.int32)
         chain[start : start + n] = self.chain[self.lo : self.hi]
-        uids = chain[start : start + n]
-        self.pos[uids] += shift
-        self.idx0[uids] += shift
+        self.idx0[chain[start : start + n]] += shift
         self.chain, self.lo, self.hi, self.c = chain, start, start + n, self.c + shift
+        return shift
 
     def _at(self, index: int) -> FormationAgent | None:
         if self.lo <= index < self.hi:
@@ -269,8 +273,12 @@ class WaveEngine:
         if self.busy or not self._fresh():
             return None
         if side == LEFT:
-            return self._at(self.c - min(steps, self.c - self.lo))
-        return self._at(self.c + min(steps, self.hi - 1 - self.c))
+            index = self.c - min(steps, self.c - self.lo)
+        else:
+            index = self.c + min(steps, self.hi - 1 - self.c)
+        found = self._at(index)
+        self._walked = (found, index)
+        return found
 
     def check_idle(self, what: str) -> None:
         """Refuse an outside call while an applied episode is still in flight."""
@@ -324,6 +332,7 @@ class WaveEngine:
     def try_join(self, newcomer: FormationAgent, member: FormationAgent) -> bool:
         """Apply the newcomer's join in bulk if nothing overlaps it; False: send messages."""
         self.check_idle("a join")
+        walked, self._walked = self._walked, (None, -1)  # where walk() found the member
         model = self.model
         leader = model.leader_agent
         quiet = (
@@ -338,7 +347,7 @@ class WaveEngine:
         )
         if quiet and not self._fresh():
             self._load()
-        plan = self._plan(member) if quiet else None
+        plan = self._plan(member, walked) if quiet else None
         if plan is None or not self._clear_until(plan["end_time"]):
             self.fallbacks += 1
             self.release()
@@ -364,14 +373,16 @@ class WaveEngine:
         tick = model._default_schedule._current_event
         return all(e.time > end for e in ahead if e is not tick)
 
-    def _plan(self, member: FormationAgent) -> dict | None:
+    def _plan(self, member: FormationAgent, walked: tuple) -> dict | None:
         """Hop counts, sizes and the balance of the episode; None if it is not a plain one."""
         f = self.formation
         if member.F is not f or self.model.leader_agent.F is not f:
             return None
         c, lo, hi = self.c, self.lo, self.hi
-        i_met = int(self.pos[member.unique_id])
-        if self._at(i_met) is not member:
+        walked, i_met = walked
+        if walked is not member or self._at(i_met) is not member:
+            i_met = self._index(member)
+        if i_met < 0:
             return None
         js = -1 if i_met < c else 1  # the join side: right of the leader and right followers
         s = 1 if self._at(i_met + js) is not None else 0
@@ -427,7 +438,7 @@ class WaveEngine:
         met_is_leader = member.R is Role.LEADER
         met_left = js < 0
         cause = ("join", newcomer.join_index)
-        x_met, y_met, _ = self._one(member.unique_id)
+        x_met, y_met, _ = self._one(member.unique_id, i_met)
         outer_nb = self._at(i_met + js)
 
         # --- messages and rows of the join (docs/protocol.md section 7) -----------------
@@ -489,26 +500,22 @@ class WaveEngine:
         uid = newcomer.unique_id
         self._grow_slots(uid)
         self.agent_at[uid] = newcomer
-        self._ensure_room()
-        i_met = int(self.pos[member.unique_id])
+        i_met += self._ensure_room()
         chain = self.chain
         if met_left:
             if outer:
                 seg = slice(self.lo - 1, i_met - 1)
                 chain[seg] = chain[self.lo : i_met].copy()
-                self.pos[chain[seg]] -= 1
             self.lo -= 1
             i_new = i_met - 1
         else:
             if outer:
                 seg = slice(i_met + 2, self.hi + 1)
                 chain[seg] = chain[i_met + 1 : self.hi].copy()
-                self.pos[chain[seg]] += 1
             self.hi += 1
             i_new = i_met + 1
         chain[i_new] = uid
-        self.pos[uid] = i_new
-        self._set(uid, js, place[0], place[1], 1)
+        self._set(uid, i_new, js, place[0], place[1], 1)
 
         # --- the leader counts the join --------------------------------------------------
         leader = model.leader_agent
@@ -571,8 +578,8 @@ class WaveEngine:
         for agent in (first_light, third):
             if agent is not None:
                 agent.RN = NeighbourRole.FOLLOWER
-        self._move_side(leader.unique_id, -hs)
-        self._move_side(new_leader.unique_id, 0)
+        self._move_side(leader.unique_id, c, -hs)
+        self._move_side(new_leader.unique_id, c + hs, 0)
         self.c = c + hs
 
     def _count(self, sent: list[tuple[Signal, int]], cause: tuple[str, int]) -> None:
