@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
+from conftest import random_events
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -62,6 +63,14 @@ def scenarios(draw: st.DrawFn) -> dict[str, Any]:
 @given(scenarios())
 def test_waves_match_messages_on_random_scenarios(params):
     messages, waves = both(**params)
+    assert_same(messages, waves)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10**6), st.sampled_from([1.0, 0.3, 4.0]))
+def test_waves_match_messages_on_scripted_scenarios_with_switches(seed, latency):
+    formation, events, _ = random_events(seed)
+    messages, waves = both(formation=formation, events=events, latency=latency, rng=seed)
     assert_same(messages, waves)
 
 
