@@ -406,11 +406,12 @@ class WaveEngine:
                     return None
                 h = (q + 1) if hs == js else other
                 light = other if hs == js else (q + 1)
+                # the balance wave (h hops in a wedge, 1 in a line), LR-Update, Update
                 end_b = max(t_lead + (h if f is Formation.WEDGE else 1), t_lead + 2)
                 if light >= 1 or h >= 3:
-                    end_b = t_lead + 3 if end_b < t_lead + 3 else end_b
+                    end_b = max(end_b, t_lead + 3)
                 end = max(end, end_b)
-                balance = {"hs": hs, "h": h, "light": light, "imbalance": imbalance}
+                balance = {"hs": hs, "h": h, "imbalance": imbalance}
         else:
             d1 = 0
         clock = HopClock(self.model.time, self.model.latency, end)
@@ -430,6 +431,7 @@ class WaveEngine:
         }
 
     def _apply(self, newcomer: FormationAgent, member: FormationAgent, plan: dict) -> None:
+        """Every effect, count and record of the planned join, as if delivered one by one."""
         model = self.model
         fired = model.controller.fired
         f = self.formation
