@@ -38,7 +38,13 @@ ENGINES = ("messages", "waves")
 LEFT, RIGHT = "left", "right"
 
 
-def check_engine(engine: object, latency_model: str, timed_moves: bool, trace: bool) -> str:
+def check_engine(
+    engine: object,
+    latency_model: str,
+    timed_moves: bool,
+    trace: bool,
+    mode: str = "scripted",
+) -> str:
     """The engine name, or a one-line ValueError for an unknown one or a bad combination."""
     if engine not in ENGINES:
         raise ValueError(f"engine {engine!r}: expected one of {', '.join(ENGINES)}")
@@ -47,12 +53,13 @@ def check_engine(engine: object, latency_model: str, timed_moves: bool, trace: b
             (latency_model != "constant", f"latency_model {latency_model!r}"),
             (timed_moves, "timed_moves=True"),
             (trace, "trace=True"),
+            (mode != "scripted", f"mode {mode!r}"),
         ]
         for is_bad, what in bad:
             if is_bad:
                 raise ValueError(
-                    f"engine 'waves' with {what}: the wave engine needs constant latency, "
-                    "instant moves and no message trace; use engine 'messages'"
+                    f"engine 'waves' with {what}: the wave engine needs scripted arrivals, "
+                    "constant latency, instant moves and no message trace; use engine 'messages'"
                 )
     return str(engine)
 
@@ -279,6 +286,20 @@ class WaveEngine:
         found = self._at(index)
         self._walked = (found, index)
         return found
+
+    def place_of(self, member: FormationAgent) -> tuple[str, int] | None:
+        """A member's side and hops to the leader from the chain (None: walk the links)."""
+        if self.busy or not self._fresh():
+            return None
+        walked, index = self._walked
+        if walked is not member or self._at(index) is not member:
+            index = self._index(member)
+            if index < 0:
+                return None
+            self._walked = (member, index)
+        if index == self.c:
+            return ("leader", 0)
+        return ("left" if index < self.c else "right", abs(index - self.c))
 
     def check_idle(self, what: str) -> None:
         """Refuse an outside call while an applied episode is still in flight."""

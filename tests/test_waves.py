@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from model import FormationModel, invariants
+from model.shape import chain_positions
 
 POLICIES = ["random", "leader", "left_end", "right_end", "alternate_ends"]
 FORMATIONS = ["wedge", "line", "column"]
@@ -138,6 +139,17 @@ def test_offsets_are_written_back_when_looked_at():
     assert offsets == {a.unique_id: tuple(a.offset) for a in reference.members}
 
 
+@pytest.mark.parametrize("formation", FORMATIONS)
+def test_place_of_reads_side_and_hops_from_the_chain(formation):
+    reference = FormationModel(n_agents=25, formation=formation, sequential=True, rng=6)
+    reference.run_to_rest()
+    model = FormationModel(n_agents=25, formation=formation, sequential=True, rng=6, engine="waves")
+    model.run_until(reference.time + 5.0)
+    places = {a.unique_id: model.waves.place_of(a) for a in model.members}
+    assert places == chain_positions(model.snapshot())
+    assert model.waves.place_of(model.leader_agent) is None, "released: walk the links"
+
+
 @pytest.mark.parametrize(
     ("params", "named"),
     [
@@ -162,3 +174,11 @@ def test_outside_calls_during_an_applied_join_are_refused(call):
     with pytest.raises(ValueError, match="engine 'waves' has a join in flight") as info:
         model.arrive_now("leader") if call == "arrive_now" else model.order_switch("line")
     assert "\n" not in str(info.value)
+
+
+def test_the_wave_engine_refuses_non_scripted_modes():
+    from model.waves import check_engine
+
+    assert check_engine("waves", "constant", False, False) == "waves"
+    with pytest.raises(ValueError, match="engine 'waves' with mode 'spatial'"):
+        check_engine("waves", "constant", False, False, mode="spatial")
