@@ -37,6 +37,7 @@ from model.scenario import (
 from model.shape import slot_errors
 from model.spatial import Spatial, check_spatial
 from model.state import Formation, Role, Signal, Status
+from model.waves import WaveEngine, check_engine
 
 SNAPSHOT_SCHEMA = 1
 MET_ROLE = {
@@ -96,6 +97,8 @@ class FormationModel(Model):
             ``left_end`` or ``right_end``.
         trace: keep a record of every message sent (``model.network.trace``).
         rng: seed of the model's random number generator.
+        engine: ``messages`` (every message delivered) or ``waves`` (joins that overlap
+            nothing applied in bulk, same results; docs/protocol.md section 12).
     """
 
     def __init__(
@@ -128,6 +131,7 @@ class FormationModel(Model):
         fail_target: str = "random",
         trace: bool = False,
         rng: int | None = None,
+        engine: str = "messages",
     ) -> None:
         self.formation = parse_formation(formation)
         check_number(latency, "latency", strict=True)
@@ -148,6 +152,7 @@ class FormationModel(Model):
             raise ValueError(f"timed_moves {timed_moves!r}: expected true or false")
         if not isinstance(trace, bool):
             raise ValueError(f"trace {trace!r}: expected true or false")
+        self.engine = check_engine(engine, latency_model, timed_moves, trace, mode)
         if rng is not None and (isinstance(rng, bool) or not isinstance(rng, int)):
             raise ValueError(f"rng {rng!r}: expected an integer seed or None")
         spatial = check_spatial(
@@ -178,6 +183,11 @@ class FormationModel(Model):
         check_generated(failures, leaves, fail_target)
         departures = [e for e in script if e.fail is not None or e.leave is not None]
         check_losses(len(departures) + failures + leaves, n_free)
+        if engine == "waves" and (loss or failures or leaves or departures):
+            raise ValueError(
+                "engine 'waves' with message loss, failures or leaves: the wave engine "
+                "applies loss-free joins only; use engine 'messages'"
+            )
         if mode == "spatial":
             script = [e for e in script if e.arrive is None]
         check_switch_sequence(self.formation, script)
@@ -191,6 +201,7 @@ class FormationModel(Model):
         self._ordered_formation = self.formation  # the shape of the last order given so far
 
         super().__init__(rng=rng)
+        self.waves = WaveEngine(self) if self.engine == "waves" else None
         self.spacing = float(spacing)
         self.latency = float(latency)
         self.formation_velocity = float(formation_velocity)
@@ -330,9 +341,13 @@ class FormationModel(Model):
         agent = FormationAgent(self, spot)
         agent.join_index = self._arrivals_made
         agent.arrival_time = self.time
-        agent.met = chain_place(self, member)
+        agent.met = (None if self.waves is None else self.waves.place_of(member)) or chain_place(
+            self, member
+        )
         self._arrivals_made += 1
         cause = ("join", agent.join_index)
+        if self.waves is not None and self.waves.try_join(agent, member):
+            return
         self.controller.fire(agent, Message(Signal.DISCOVERED, member, agent, cause))
 
     def resolve(self, selector: Selector) -> FormationAgent:
@@ -346,6 +361,9 @@ class FormationModel(Model):
         return self._walk("left" if selector.name == "left_end" else "right", len(self.members))
 
     def _walk(self, side: str, steps: int) -> FormationAgent:
+        found = None if self.waves is None else self.waves.walk(side, steps)
+        if found is not None:
+            return found
         current = self.leader_agent
         for _ in range(min(steps, len(self.members))):
             nxt = current.neighbour(side)
@@ -384,6 +402,8 @@ class FormationModel(Model):
     def arrive_now(self, selector: str | Mapping[str, Any] = "random") -> None:
         """Bring one more free agent in now, meeting the member the selector names."""
         selector = parse_selector(selector, "arrive_now")
+        if self.waves is not None:
+            self.waves.check_idle("arrive_now")
         if self.failures.healing:  # it waits for the heal, like a scripted arrival
             index = next(
                 (i for i, e in enumerate(self._script) if e.t > self.time), len(self._script)
@@ -404,6 +424,8 @@ class FormationModel(Model):
     def order_switch(self, formation: str) -> None:
         """Tell the leader now to switch to another formation (runs on at the next step)."""
         target = parse_formation(formation)
+        if self.waves is not None:
+            self.waves.check_idle(f"order_switch({str(target)!r})")
         later = [e for e in self._script if e.switch is not None]
         try:
             check_switch_sequence(
@@ -526,6 +548,7 @@ class FormationModel(Model):
             and self.time >= self._motion_end
             and (self.spatial is None or self.spatial.idle())
             and not self.failures.busy
+            and (self.waves is None or not self.waves.busy)
         )
 
     def stalled_agents(self) -> list[FormationAgent]:
@@ -571,15 +594,29 @@ class FormationModel(Model):
         deadline = None
         if time_limit is not None:
             deadline = time.perf_counter() + check_number(time_limit, "time_limit", strict=True)
-        horizon = self.default_max_time if max_time is None else lambda: max_time
-        with self.event_loop as loop:
-            in_time = loop.run(horizon, deadline)  # step() after step(), without leaving the loop
+        if self.waves is None:
+            horizon = self.default_max_time if max_time is None else lambda: max_time
+            with self.event_loop as loop:
+                in_time = loop.run(horizon, deadline)  # step() after step(), inside the loop
+        else:
+            in_time = self._advance_waves(max_time, deadline)
         if not in_time:
             raise TimeoutError(f"time limit {time_limit:g} s reached at model time {self.time:g}")
         if not self.running and not self.at_rest():
             stuck = [a.unique_id for a in self.stalled_agents()]
             raise ProtocolError(f"the formation stalled with agents {stuck} still waiting")
         return self.snapshot()
+
+    def _advance_waves(self, max_time: float | None, deadline: float | None) -> bool:
+        """run_to_rest for the wave engine: its own ticks; False if the time limit passed."""
+        while self.running:
+            horizon = self.default_max_time() if max_time is None else max_time
+            if self.time >= horizon:
+                break
+            self.waves.advance(horizon)
+            if deadline is not None and time.perf_counter() > deadline:
+                return False
+        return True
 
     # --- results ---------------------------------------------------------------------------
     def sync_positions(self) -> None:
