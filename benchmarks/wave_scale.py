@@ -70,6 +70,9 @@ def measure(n: int, arrival: str, engine: str) -> dict[str, float | int | str]:
 
 def main(sizes: list[int] | None = None) -> None:
     """Print one row per run and the per-message / wave ratio at the smallest size."""
+    if sizes is None:  # run by `python -m benchmarks`: sizes or --quick on the command line
+        args = sys.argv[1:]
+        sizes = [int(a) for a in args if a.isdigit()] or ([300, 1_000] if "--quick" in args else [])
     sizes = sizes if sizes else list(SIZES)
     runs = [(min(sizes), arrival, "messages") for arrival in ARRIVALS]
     runs += [(n, arrival, "waves") for n in sizes for arrival in ARRIVALS]
@@ -98,4 +101,4 @@ def main(sizes: list[int] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main([int(a) for a in sys.argv[1:]])
+    main()
