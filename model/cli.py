@@ -49,6 +49,13 @@ def build_parser() -> OneLineParser:
     run.add_argument(
         "--fail-target", choices=DEPARTURE_TARGETS, help="whom they hit (default random)"
     )
+    run.add_argument("--mode", choices=("scripted", "spatial"), help="default scripted")
+    run.add_argument("--formation-velocity", type=float, help="fv (default 0)")
+    run.add_argument("--recovery-timeout", type=float, help="spatial mode: detour time limit")
+    run.add_argument(
+        "--sequential", action="store_true", default=None, help="joins one at a time, at rest"
+    )
+    run.add_argument("--engine", choices=("messages", "waves"), help="default messages")
     run.add_argument("--max-time", type=float, help="give up at this time")
     run.add_argument("--json", action="store_true", help="print exactly the snapshot as JSON")
     run.add_argument("--png", type=Path, help="draw the formation at rest to this PNG file")
@@ -72,6 +79,11 @@ def model_from_args(args: argparse.Namespace) -> FormationModel:
         ("failures", "failures"),
         ("leaves", "leaves"),
         ("fail_target", "fail_target"),
+        ("mode", "mode"),
+        ("formation_velocity", "formation_velocity"),
+        ("recovery_timeout", "recovery_timeout"),
+        ("sequential", "sequential"),
+        ("engine", "engine"),
     ):
         if getattr(args, flag) is not None:
             overrides[key] = getattr(args, flag)
@@ -126,12 +138,18 @@ def summary_lines(snapshot: dict[str, Any]) -> list[str]:
                 f"{m['lost_to_timeout']} lost to timeouts, recovery error max "
                 f"{_shown(m['recovery_error_max'])} d, rejoin time {_shown(m['rejoin_time'])}"
             ]
-            if m.get("beacons")
+            if snapshot.get("mode") == "spatial"
             else []
         ),
-        f"failures    {m['failures']} failed, {m['leaves']} left, heal time mean "
-        f"{'n/a' if heal is None else f'{heal:.3g}'}, {m['heal_messages']} heal messages, "
-        f"{m['resends']} resends, {m['acks']} acks",
+        *(
+            [
+                f"failures    {m['failures']} failed, {m['leaves']} left, heal time mean "
+                f"{_shown(heal)}, {m['heal_messages']} heal messages, "
+                f"{m['resends']} resends, {m['acks']} acks"
+            ]
+            if m["failures"] or m["leaves"] or m["resends"] or m["acks"]
+            else []
+        ),
         "invariants  " + ("all hold" if not problems else "; ".join(problems)),
     ]
 

@@ -637,6 +637,7 @@ class FormationModel(Model):
             "time": self.time,
             "at_rest": self.at_rest(),
             "formation": str(leader.F),
+            "mode": self.mode,
             "spacing": self.spacing,
             "heading": [self.heading[0], self.heading[1]],
             "agents": [

@@ -140,3 +140,19 @@ def test_demo_into_folder_under_a_file_exits_2_with_one_line(tmp_path):
     lines = result.stderr.splitlines()
     assert len(lines) == 1 and "a-file" in lines[0], result.stderr
     assert files_under(tmp_path) == {blocker}
+
+
+def test_engine_flag_gives_the_same_snapshot_with_either_engine():
+    common = ("run", "--agents", "40", "--sequential", "--arrival", "random", "--json")
+    snaps = [json.loads(run_cli(*common, "--engine", e).stdout) for e in ("messages", "waves")]
+    assert snaps[0] == snaps[1] and snaps[0]["metrics"]["joins"] == 39
+
+
+def test_spatial_flags_reach_the_model():
+    result = run_cli(
+        "run", "--mode", "spatial", "--agents", "6", "--formation-velocity", "0.1", "--json"
+    )
+    snap = json.loads(result.stdout)
+    assert snap["mode"] == "spatial" and invariants.violations(snap) == []
+    bad = run_cli("run", "--engine", "waves", "--loss", "0.1")
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "engine 'waves'" in bad.stderr
