@@ -1,7 +1,7 @@
 """The default sweep on 1 and 2 workers: both wall times, the speed-up, identical results.
 
-It takes about 35 minutes, so it runs only with --sweep; without it, the figures last
-measured (before the cheap message path) are printed, marked as such.
+It takes about 14 minutes, so it runs only with --sweep; without it, the figures last
+measured are printed, marked as such.
 
 Run: .venv/bin/python -m benchmarks sweep_workers --sweep
 """
@@ -20,8 +20,8 @@ from batch import load_sweep, read_table, run_sweep
 
 SWEEP_FILE = Path(__file__).resolve().parents[1] / "batch" / "sweeps" / "default.toml"
 
-#: The last measurement (1,350 runs; the machine was doing other work too).
-LAST_MEASURED = {"1 worker": 1359.2, "2 workers": 761.7}
+#: The last measurement (1,350 runs, 14 December 2026, after the cheap message path).
+LAST_MEASURED = {"1 worker": 528.3, "2 workers": 292.9}
 
 
 def timed(workers: int, out: str) -> float:
@@ -38,7 +38,7 @@ def main() -> None:
     if "--sweep" not in sys.argv[1:]:
         one, two = LAST_MEASURED["1 worker"], LAST_MEASURED["2 workers"]
         print(
-            f"not rerun (give --sweep, ~35 min); last measured before the cheap message path: "
+            f"not rerun (give --sweep, ~14 min); last measured: "
             f"1 worker {one:.1f} s, 2 workers {two:.1f} s, speed-up {one / two:.2f}\n"
         )
         return
