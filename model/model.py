@@ -155,6 +155,7 @@ class FormationModel(Model):
         self.engine = check_engine(engine, latency_model, timed_moves, trace, mode)
         if rng is not None and (isinstance(rng, bool) or not isinstance(rng, int)):
             raise ValueError(f"rng {rng!r}: expected an integer seed or None")
+        beacon_period, beacon_timeout = check_beacons(beacon_period, beacon_timeout)
         spatial = check_spatial(
             mode,
             searching_velocity,
@@ -179,7 +180,6 @@ class FormationModel(Model):
         script = self._script_from(n_agents, arrival, arrival_interval, switches, events)
         n_free = sum(1 for e in script if e.arrive is not None)
         loss = check_loss(loss)
-        beacon_period, beacon_timeout = check_beacons(beacon_period, beacon_timeout)
         check_generated(failures, leaves, fail_target)
         departures = [e for e in script if e.fail is not None or e.leave is not None]
         check_losses(len(departures) + failures + leaves, n_free)
@@ -338,16 +338,19 @@ class FormationModel(Model):
         spot = member.position + SPAWN_DISTANCE * self.spacing * np.array(
             [math.cos(angle), math.sin(angle)]
         )
-        agent = FormationAgent(self, spot)
+        self.discover(FormationAgent(self, spot), member)
+
+    def discover(self, agent: FormationAgent, member: FormationAgent) -> None:
+        """A free agent meets a member and starts the Discovered-agent negotiation (row b)."""
         agent.join_index = self._arrivals_made
         agent.arrival_time = self.time
         agent.met = (None if self.waves is None else self.waves.place_of(member)) or chain_place(
             self, member
         )
         self._arrivals_made += 1
-        cause = ("join", agent.join_index)
         if self.waves is not None and self.waves.try_join(agent, member):
             return
+        cause = ("join", agent.join_index)
         self.controller.fire(agent, Message(Signal.DISCOVERED, member, agent, cause))
 
     def resolve(self, selector: Selector) -> FormationAgent:
@@ -393,11 +396,14 @@ class FormationModel(Model):
             and self.time >= self._motion_end
         ):
             due = self.time + self.arrival_interval
-            event = ScriptEvent(due, arrive=self._waiting_arrivals.popleft())
-            index = next((i for i, e in enumerate(self._script) if e.t > due), len(self._script))
-            self._script.insert(index, event)
+            self._insert_script_event(ScriptEvent(due, arrive=self._waiting_arrivals.popleft()))
             self._next_arrival_due = True
             self.schedule_event(self._run_script, at=due)
+
+    def _insert_script_event(self, event: ScriptEvent) -> None:
+        """File an event into the script after every event due no later than it."""
+        index = next((i for i, e in enumerate(self._script) if e.t > event.t), len(self._script))
+        self._script.insert(index, event)
 
     def arrive_now(self, selector: str | Mapping[str, Any] = "random") -> None:
         """Bring one more free agent in now, meeting the member the selector names."""
@@ -405,10 +411,7 @@ class FormationModel(Model):
         if self.waves is not None:
             self.waves.check_idle("arrive_now")
         if self.failures.healing:  # it waits for the heal, like a scripted arrival
-            index = next(
-                (i for i, e in enumerate(self._script) if e.t > self.time), len(self._script)
-            )
-            self._script.insert(index, ScriptEvent(self.time, arrive=selector))
+            self._insert_script_event(ScriptEvent(self.time, arrive=selector))
         else:
             self._arrive(selector)
         self.n_arrivals += 1

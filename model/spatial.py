@@ -15,12 +15,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from mesa.time import Schedule
 
-from model.departure import chain_place, quiet
+from model.departure import quiet
 from model.geometry import right_vector, to_world
-from model.messages import Message
 from model.obstacles import Obstacle, clearance, nearest, parse_obstacles, segment_clear
 from model.scenario import check_number
-from model.state import Signal, Status
+from model.state import Status
 
 if TYPE_CHECKING:
     from model.agents import FormationAgent
@@ -58,7 +57,10 @@ def check_spatial(
     recovery_timeout: float,
     formation_velocity: float,
 ) -> SpatialParams:
-    """Validate the spatial keywords (also in scripted mode, where they are unused)."""
+    """Validate the spatial keywords (also in scripted mode, where they are unused).
+
+    ``beacon_period`` comes already checked (``model.failures.check_beacons``).
+    """
     if mode not in MODES:
         raise ValueError(f"mode {mode!r}: expected one of {', '.join(MODES)}")
     check_number(searching_velocity, "searching_velocity", strict=True)
@@ -67,7 +69,6 @@ def check_spatial(
             f"searching_velocity {searching_velocity!r}: expected a number > "
             f"formation_velocity {formation_velocity!r} (section 4.1)"
         )
-    check_number(beacon_period, "beacon_period", strict=True)
     check_number(beacon_range, "beacon_range", strict=True)
     check_number(workspace, "workspace", strict=True)
     check_number(contact_range, "contact_range", strict=True)
@@ -310,15 +311,9 @@ class Spatial:
 
     def _discover(self, agent: FormationAgent, member: FormationAgent) -> None:
         """Contact: the free agent starts the Discovered-agent negotiation (row b)."""
-        model = self.model
         del self.searchers[agent]
-        model.failures.rejoin(agent)
-        agent.join_index = model._arrivals_made
-        agent.arrival_time = model.time
-        agent.met = chain_place(model, member)
-        model._arrivals_made += 1
-        cause = ("join", agent.join_index)
-        model.controller.fire(agent, Message(Signal.DISCOVERED, member, agent, cause))
+        self.model.failures.rejoin(agent)
+        self.model.discover(agent, member)
 
     # --- members and obstacles (section 3.4) ----------------------------------------------
     def _slot_world(self, agent: FormationAgent, later: float = 0.0) -> np.ndarray:
