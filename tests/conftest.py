@@ -3,12 +3,30 @@
 from __future__ import annotations
 
 import random
+import subprocess
+import sys
+from pathlib import Path
 from typing import Any
 
 import pytest
 
 from model import FormationModel, invariants
 from model.shape import chain_positions, frame_offsets
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_cli(*args: str | Path) -> subprocess.CompletedProcess[str]:
+    """Run ``python -m model ARGS`` from the repository root and capture its output."""
+    return subprocess.run(
+        [sys.executable, "-m", "model", *map(str, args)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+
 
 #: The example scenario of the issue.
 EXAMPLE_SCENARIO: dict[str, Any] = {

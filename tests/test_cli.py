@@ -5,29 +5,15 @@ one line on stderr, no traceback, and writes nothing."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-from conftest import EXAMPLE_SCENARIO
+from conftest import EXAMPLE_SCENARIO, run_cli
 
 from model import invariants
 
 ROOT = Path(__file__).resolve().parents[1]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-
-
-def run_cli(*args: str | Path) -> subprocess.CompletedProcess[str]:
-    """Run ``python -m model ARGS`` from the repository root and capture its output."""
-    return subprocess.run(
-        [sys.executable, "-m", "model", *map(str, args)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=600,
-        check=False,
-    )
 
 
 def files_under(folder: Path) -> set[Path]:

@@ -4,11 +4,10 @@ restored and rebalanced, at the message cost and heal time docs/protocol.md sect
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from conftest import run_cli
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -294,13 +293,7 @@ def test_the_failure_keywords_at_their_defaults_keep_the_run_keys_of_earlier_swe
 
 
 def test_the_failure_scenario_runs_from_the_command_line():
-    done = subprocess.run(
-        [sys.executable, "-m", "model", "run", "--scenario", "scenarios/failures.json", "--json"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    done = run_cli("run", "--scenario", "scenarios/failures.json", "--json")
     assert done.returncode == 0, done.stderr
     snap = json.loads(done.stdout)
     assert invariants.violations(snap) == []

@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import run_cli
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
@@ -194,23 +193,11 @@ def test_bad_spatial_scenarios_are_refused(scenario, named):
 
 
 def test_the_spatial_scenario_runs_from_the_command_line():
-    proc = subprocess.run(
-        [sys.executable, "-m", "model", "run", "--scenario", str(WEDGE_11), "--seed", "4"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        check=False,
-    )
+    proc = run_cli("run", "--scenario", WEDGE_11, "--seed", "4")
     assert proc.returncode == 0, proc.stderr
     assert "wedge of 11 agents" in proc.stdout and "invariants  all hold" in proc.stdout
     assert "beacons" in proc.stdout
-    bad = subprocess.run(
-        [sys.executable, "-m", "model", "run", "--scenario", str(WEDGE_11), "--agents", "5"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        check=False,
-    )
+    bad = run_cli("run", "--scenario", WEDGE_11, "--agents", "5")
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
 
 
