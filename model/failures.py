@@ -236,6 +236,8 @@ class Failures:
         record["messages"] = model.network.by_cause[("heal", len(self.heals) - 1)]
         snap = model.snapshot()
         snap["at_rest"] = True  # quiescent now but for later scripted events
+        if model.spatial is not None:  # detours and searches go on below the protocol
+            snap = model.spatial.settled_view(snap)
         record["valid"] = not invariants.violations(snap)
         model._last_script_time = max(model._last_script_time, end)
         model._run_script()

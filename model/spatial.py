@@ -316,6 +316,17 @@ class Spatial:
         self.model.discover(agent, member)
 
     # --- members and obstacles (section 3.4) ----------------------------------------------
+    def settled_view(self, snap: dict[str, Any]) -> dict[str, Any]:
+        """A snapshot as the protocol left it: detouring members on their slots, searchers out."""
+        searching = {a.unique_id for a in self.searchers}
+        slots = {a.unique_id: self._slot_world(a) for a in self.detouring}
+        agents = [
+            {**a, "pos": [float(v) for v in slots[a["id"]]]} if a["id"] in slots else a
+            for a in snap["agents"]
+            if a["id"] not in searching
+        ]
+        return {**snap, "agents": agents}
+
     def _slot_world(self, agent: FormationAgent, later: float = 0.0) -> np.ndarray:
         model = self.model
         origin = model.frame_origin() + model.formation_velocity * later * np.array(model.heading)

@@ -149,6 +149,7 @@ def test_a_member_blocked_past_the_timeout_rejoins_as_a_free_agent():
     m = snap["metrics"]
     assert invariants.violations(snap) == []
     assert m["lost_to_timeout"] >= 1 and m["leaves"] == m["lost_to_timeout"]
+    assert m["heals_valid"] == m["leaves"]  # every leave healed to a valid formation
     assert m["rejoin_time"] is not None and m["rejoin_time"] > 0
     assert m["joins"] - m["leaves"] == len(snap["agents"]) - 1
     lost = [e for e in model.spatial.episodes if not e["recovered"]]
