@@ -23,6 +23,8 @@ LEFT, RIGHT = "left", "right"
 class Context:
     """What one firing of a row works on."""
 
+    __slots__ = ("agent", "cause", "deferred", "model", "msg", "out", "payload_for", "targets")
+
     def __init__(
         self,
         model: FormationModel,
@@ -526,6 +528,12 @@ def act_tally(ctx: Context) -> None:
     agent.census = {}
     set_counts(agent, (left + right) % 2 if agent.F is Formation.COLUMN else left - right)
 
+
+#: Actions that never write the outgoing payload (they may read it): a row made of these alone
+#: sends on the payload it received instead of a copy (tests/test_message_path.py checks it).
+KEEPS_PAYLOAD = frozenset(
+    {"F", "F2", "FA", "WA", "MR", "ML", "MRB", "MLB", "MCB", "LNSA", "RNSA", "LNLN", "RNRN"}
+)
 
 ACTIONS: dict[str, Callable[[Context], None]] = {
     "F": act_f,

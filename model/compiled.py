@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from model.actions import ACTIONS, PREDICATES, Context, act_defer
+from model.actions import ACTIONS, KEEPS_PAYLOAD, PREDICATES, Context, act_defer
 from model.rules import TABLE, Rule, rows_for
 from model.state import Signal
 
@@ -29,6 +29,7 @@ class CompiledRule:
     updates: tuple[tuple[str, object], ...]
     outputs: tuple[tuple[Signal, str], ...]
     only_defers: bool  # the row does nothing but keep the message (DEFER): no copy needed
+    keeps_payload: bool  # no action writes the outgoing payload: send on the one received
 
 
 def compile_rule(rule: Rule) -> CompiledRule:
@@ -40,6 +41,7 @@ def compile_rule(rule: Rule) -> CompiledRule:
         updates=tuple(rule.updates.items()),
         outputs=tuple(rule.outputs),
         only_defers=rule.actions == ("DEFER",) and ACTIONS["DEFER"] is act_defer,
+        keeps_payload=KEEPS_PAYLOAD.issuperset(rule.actions),
     )
 
 

@@ -98,7 +98,10 @@ class Controller:
             agent.deferred.append(msg)
             self.fired[rule.label] += 1
             return False
-        ctx = Context(self.model, agent, msg, msg.payload.copy(), msg.cause)
+        payload = msg.payload
+        if not rule.keeps_payload or payload.first:  # (``first`` is never carried on)
+            payload = payload.copy()
+        ctx = Context(self.model, agent, msg, payload, msg.cause)
         for action in rule.actions:
             action(ctx)
         self.fired[rule.label] += 1

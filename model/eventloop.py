@@ -19,6 +19,7 @@ from heapq import heappop
 from time import perf_counter
 from typing import TYPE_CHECKING
 
+from mesa.experimental.mesa_signals import ObservableSignals
 from mesa.model import _mesa_logger
 from mesa.time.events import Event, Priority
 
@@ -37,6 +38,11 @@ EVENT_IDS = Event._ids
 def next_event_id() -> int:
     """A fresh Mesa event creation id, as a new Event would take."""
     return next(EVENT_IDS)
+
+
+def time_is_observed(model: FormationModel) -> bool:
+    """True when someone subscribed to changes of ``model.time`` (the app does)."""
+    return model._has_subscribers("time", ObservableSignals.CHANGED)
 
 
 class EventLoop:
@@ -99,6 +105,7 @@ class EventLoop:
         user_step = model._user_step
         gen = model._default_schedule
         now = model.time
+        observed = time_is_observed(model)
         while True:
             while mesa_events and mesa_events[0]._canceled:
                 heappop(mesa_events)
@@ -107,7 +114,11 @@ class EventLoop:
             # The common case first: the next delivery comes strictly before anything else.
             if due <= until and due < self._tick_time and (head is None or due < head.time):
                 if now != due:
-                    model.time = now = due
+                    now = due
+                    if observed:
+                        model.time = due
+                    else:  # what Observable.__set__ does when no one listens
+                        model._time = due
                 network._deliver_due()
                 continue
             # Otherwise the earliest of the three sources, by (time, priority, creation id).
@@ -134,7 +145,11 @@ class EventLoop:
                 until = now + 1
                 continue
             if now != best[0]:
-                model.time = now = best[0]
+                now = best[0]
+                if observed:
+                    model.time = now
+                else:
+                    model._time = now
             if kind == 2:
                 network._deliver_due()
             elif kind == 1:
@@ -148,3 +163,4 @@ class EventLoop:
             else:
                 heappop(mesa_events).execute()
                 now = model.time  # (a callback may itself have moved the clock)
+                observed = time_is_observed(model)  # (or subscribed to it)

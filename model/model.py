@@ -220,7 +220,13 @@ class FormationModel(Model):
         )
         self.controller = Controller(self)
         sampler = make_latency_sampler(self, self.latency, latency_model)
-        self.network = Network(self, sampler, self._deliver, self._after_batch)
+        self.network = Network(
+            self,
+            sampler,
+            self._deliver,
+            self._after_batch,
+            constant_latency=self.latency if latency_model == "constant" else None,
+        )
         if loss > 0:
             self.network.reliable = ReliableLinks(self, loss, sampler, self.latency)
         self.failures = Failures(self, beacon_period, beacon_timeout)
@@ -443,8 +449,10 @@ class FormationModel(Model):
 
     def _deliver_orders(self) -> None:
         """Hand pending switch orders to the leader once there is one (not mid hand-over)."""
+        if not self._pending_orders:
+            return
         leader = self.leader_agent
-        if self._pending_orders and leader.is_leader:
+        if leader.is_leader:
             leader.orders.extend(self._pending_orders)
             self._pending_orders.clear()
             self.controller.run_internal(leader)

@@ -53,9 +53,13 @@ class Network:
         latency: Callable[[], float],
         deliver: Callable[[Message], None],
         after_batch: Callable[[], None],
+        constant_latency: float | None = None,
     ) -> None:
         self._model = model
         self._latency = latency
+        # With one latency for every message, a link's messages are due in the order sent:
+        # FIFO holds without the per-link clock (which random latencies and resends need).
+        self._constant = constant_latency
         self._deliver = deliver
         self._after_batch = after_batch
         self._queue: list[tuple[float, int, Message]] = []
@@ -85,13 +89,16 @@ class Network:
 
     def send(self, message: Message) -> None:
         """Put a message in flight and count it."""
-        now = self._model.time
+        now = self._model._time  # model.time, without the observable's descriptor
         message.sent_at = now
-        link = (id(message.sender), id(message.receiver))
-        due = max(now + self._latency(), self._link_clock.get(link, now))
-        if self.reliable is not None:  # message loss and resend (model/reliable.py)
-            due = self.reliable.due(message, now, due)
-        self._link_clock[link] = due
+        if self._constant is not None and self.reliable is None:
+            due = now + self._constant
+        else:
+            link = (id(message.sender), id(message.receiver))
+            due = max(now + self._latency(), self._link_clock.get(link, now))
+            if self.reliable is not None:  # message loss and resend (model/reliable.py)
+                due = self.reliable.due(message, now, due)
+            self._link_clock[link] = due
         heappush(self._queue, (due, next(self._seq), message))
         signal = message.signal
         if signal not in NOT_MESSAGES:

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 from mesa import Model
 
 from model import FormationModel
+from model.actions import ACTIONS, KEEPS_PAYLOAD, Context
 from model.agents import FormationAgent
 from model.controller import guard_holds, select
 from model.messages import Message, Payload
@@ -53,6 +54,27 @@ def agent_and_message(draw):
 def test_the_compiled_table_fires_the_row_the_table_says(case):
     agent, msg = case
     assert select(agent, msg) is reference_select(agent, msg)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    agent_and_message(),
+    st.sampled_from(sorted(KEEPS_PAYLOAD)),
+    st.floats(-3, 3),
+    st.floats(-3, 3),
+    st.integers(0, 5),
+)
+def test_actions_that_keep_the_payload_never_write_it(case, name, a, b, c):
+    """A row of these actions alone sends on the payload it received, so none may change it."""
+    agent, msg = case
+    agent.offset = [0.0, 0.0]
+    out = msg.payload
+    out.a, out.b, out.c, out.ln, out.rn = a, b, c, agent.left_n, agent.right_n
+    before = tuple(getattr(out, field) for field in Payload.__slots__)
+    ctx = Context(agent.model, agent, msg, out, msg.cause)
+    ACTIONS[name](ctx)
+    assert ctx.out is out
+    assert tuple(getattr(out, field) for field in Payload.__slots__) == before
 
 
 def test_an_interrupted_run_resumes_exactly_where_it_stopped():
