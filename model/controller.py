@@ -10,7 +10,7 @@ from model.actions import PREDICATES, Context
 from model.compiled import SELECT_ALL, SELECT_UNBLOCKED, CompiledRule
 from model.messages import Message, Payload
 from model.rules import TABLE, Rule
-from model.state import Signal, Status
+from model.state import Role, Signal, Status
 
 if TYPE_CHECKING:
     from model.agents import FormationAgent
@@ -19,6 +19,7 @@ if TYPE_CHECKING:
 INTERNAL_CAUSE = ("internal", -1)
 MAX_INTERNAL_FIRINGS = 32
 IN_FORMATION = Status.IN_FORMATION
+LEADER = Role.LEADER
 
 
 class ProtocolError(RuntimeError):
@@ -82,7 +83,7 @@ class Controller:
         before = (agent.SF, agent.pending_side, agent.busy_with, agent.held)  # _blocking(agent)
         if self.fire(agent, msg) and agent.deferred and _blocking(agent) != before:
             self._drain(agent)
-        if agent.is_leader:
+        if agent.SF is IN_FORMATION and agent.R is LEADER:  # agent.is_leader, inline
             self.run_internal(agent)
 
     def fire(self, agent: FormationAgent, msg: Message) -> bool:

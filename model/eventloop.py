@@ -104,63 +104,76 @@ class EventLoop:
         mesa_events = model._event_list._events
         user_step = model._user_step
         gen = model._default_schedule
+        interval = None if callable(gen.schedule.interval) else gen.schedule.interval
         now = model.time
         observed = time_is_observed(model)
+        log_steps = _mesa_logger.isEnabledFor(logging.INFO)
         while True:
             while mesa_events and mesa_events[0]._canceled:
                 heappop(mesa_events)
             head = mesa_events[0] if mesa_events else None
             due = network._event_time
-            # The common case first: the next delivery comes strictly before anything else.
-            if due <= until and due < self._tick_time and (head is None or due < head.time):
-                if now != due:
-                    now = due
-                    if observed:
-                        model.time = due
-                    else:  # what Observable.__set__ does when no one listens
-                        model._time = due
-                network._deliver_due()
-                continue
-            # Otherwise the earliest of the three sources, by (time, priority, creation id).
-            kind = 0
-            best = (head.time, head.priority, head.unique_id) if head is not None else None
-            if self._tick_time <= until:
-                key = (self._tick_time, TICK, self._tick_id)
-                if best is None or key < best:
-                    kind, best = 1, key
-            if due <= until:
-                key = (due, DEFAULT, network._event_id)
-                if best is None or key < best:
-                    kind, best = 2, key
-            if best is None or best[0] > until:
-                if now != until:
-                    model.time = now = until
-                if horizon is None:
-                    return True
-                # Between two steps: what run_to_rest checked after each step() and before the next.
-                if deadline is not None and perf_counter() > deadline:
-                    return False
-                if not model.running or now >= horizon():
-                    return True
-                until = now + 1
-                continue
-            if now != best[0]:
-                now = best[0]
+            tick = self._tick_time
+            # The common cases first: the next delivery comes strictly before anything else,
+            # or the tick does (it goes before a delivery at the same time: higher priority).
+            if due <= until and due < tick and (head is None or due < head.time):
+                kind, at = 2, due
+            elif (
+                tick <= until
+                and tick <= due
+                and (
+                    head is None
+                    or tick < head.time
+                    or (
+                        tick == head.time
+                        and (TICK, self._tick_id) < (head.priority, head.unique_id)
+                    )
+                )
+            ):
+                kind, at = 1, tick
+            else:  # the earliest of the three sources, by (time, priority, creation id)
+                kind = 0
+                best = (head.time, head.priority, head.unique_id) if head is not None else None
+                if tick <= until:
+                    key = (tick, TICK, self._tick_id)
+                    if best is None or key < best:
+                        kind, best = 1, key
+                if due <= until:
+                    key = (due, DEFAULT, network._event_id)
+                    if best is None or key < best:
+                        kind, best = 2, key
+                if best is None or best[0] > until:
+                    if now != until:
+                        model.time = now = until
+                    if horizon is None:
+                        return True
+                    # Between two steps: what run_to_rest checked after each step() and before
+                    # the next.
+                    if deadline is not None and perf_counter() > deadline:
+                        return False
+                    if not model.running or now >= horizon():
+                        return True
+                    until = now + 1
+                    continue
+                at = best[0]
+            if now != at:
+                now = at
                 if observed:
-                    model.time = now
-                else:
-                    model._time = now
+                    model.time = at
+                else:  # what Observable.__set__ does when no one listens
+                    model._time = at
             if kind == 2:
                 network._deliver_due()
-            elif kind == 1:
+            elif kind == 1:  # Mesa's _do_step, and the generator scheduling the next tick
                 model.steps += 1
-                if _mesa_logger.isEnabledFor(logging.INFO):
+                if log_steps:
                     _mesa_logger.info(f"Step {model.steps} at time {now}")
                 user_step()
                 gen._execution_count += 1
-                self._tick_time = now + gen._get_interval()
-                self._tick_id = next_event_id()
+                self._tick_time = now + (gen._get_interval() if interval is None else interval)
+                self._tick_id = next(EVENT_IDS)
             else:
                 heappop(mesa_events).execute()
                 now = model.time  # (a callback may itself have moved the clock)
                 observed = time_is_observed(model)  # (or subscribed to it)
+                log_steps = _mesa_logger.isEnabledFor(logging.INFO)
