@@ -1,48 +1,119 @@
-"""The rule table compiled once: per signal, one generated function that finds the firing row.
+"""The rule table compiled once: per signal, one function that finds the firing row, and per
+row, one function that fires it.
 
 Generated from ``model.rules.TABLE`` at import (the table stays the single source): each
 signal's rows, in table order, become one chain of ``if`` tests that reads the ``when``
 state variables and calls the ``conds`` predicates exactly as ``guard_holds`` does, first
-match wins. Each row's actions, updates and outputs are resolved to callables and tuples.
+match wins. Each row becomes a straight-line function doing what ``Controller`` did by
+walking the row: copy the payload (unless no action writes it), run the actions in order,
+count the firing, apply the updates, send the outputs.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from model.actions import ACTIONS, KEEPS_PAYLOAD, PREDICATES, Context, act_defer
+from model.messages import Message
 from model.rules import TABLE, Rule, rows_for
 from model.state import Signal
 
 if TYPE_CHECKING:
-    from collections.abc import Callable
+    from model.agents import FormationAgent
+    from model.controller import Controller
+
+#: Where a named output goes, for the destinations that are not ``self``, ``both`` or a target
+#: an action names (``ctx.targets``).
+RECEIVERS: dict[str, Callable[[FormationAgent, Context], FormationAgent | None]] = {
+    "left": lambda agent, ctx: agent.left_n,
+    "right": lambda agent, ctx: agent.right_n,
+    "sender": lambda agent, ctx: ctx.msg.sender,
+    "inward": lambda agent, ctx: agent.neighbour(agent.inward_side),
+    "outward": lambda agent, ctx: agent.neighbour(agent.outward_side),
+    "join_side": lambda agent, ctx: agent.neighbour(agent.join_side),
+}
+#: The same, as expressions for the generated code where one is a plain attribute.
+_RECEIVER_SOURCE = {"left": "agent.left_n", "right": "agent.right_n", "sender": "msg.sender"}
+
+Firing = Callable[["Controller", "FormationAgent", Message], bool]
 
 
 @dataclass(frozen=True, slots=True)
 class CompiledRule:
-    """One row, ready to fire: its actions as callables, its updates and outputs as tuples."""
+    """One row, ready to fire."""
 
     rule: Rule
     label: str
-    actions: tuple[Callable[[Context], None], ...]
-    updates: tuple[tuple[str, object], ...]
-    outputs: tuple[tuple[Signal, str], ...]
-    only_defers: bool  # the row does nothing but keep the message (DEFER): no copy needed
-    keeps_payload: bool  # no action writes the outgoing payload: send on the one received
+    fire: Firing  # the row's firing; False if it only kept the message
+
+
+def _firing_source(rule: Rule, env: dict[str, object]) -> str:
+    """The row's firing as one function over the controller, the agent and the message."""
+    env["LABEL"] = rule.label
+    lines = ["def fire(controller, agent, msg):"]
+    if rule.actions == ("DEFER",) and ACTIONS["DEFER"] is act_defer:
+        # What act_defer does, without the payload copy it never reads.
+        lines += [
+            "    agent.deferred.append(msg)",
+            "    controller.fired[LABEL] += 1",
+            "    return False",
+        ]
+        return "\n".join(lines)
+    lines.append("    payload = msg.payload")
+    if KEEPS_PAYLOAD.issuperset(rule.actions):
+        lines.append("    if payload.first:  # (``first`` is never carried on)")
+        lines.append("        payload = payload.copy()")
+    else:
+        lines.append("    payload = payload.copy()")
+    lines.append("    ctx = Context(controller.model, agent, msg, payload, msg.cause)")
+    for k, name in enumerate(rule.actions):
+        env[f"a{k}"] = ACTIONS[name]
+        lines.append(f"    a{k}(ctx)  # {name}")
+    lines.append("    controller.fired[LABEL] += 1")
+    if "DEFER" in rule.actions:
+        lines.append("    if ctx.deferred:")
+        lines.append("        return False")
+    for k, (name, value) in enumerate(rule.updates.items()):
+        env[f"u{k}"] = value
+        lines.append(f"    agent.{name} = u{k}")
+    if any(dest not in ("self", "both") for _, dest in rule.outputs):
+        lines.append("    send = controller.model.network.send")
+    for k, (signal, dest) in enumerate(rule.outputs):
+        env[f"s{k}"] = signal
+        if dest in ("self", "both"):
+            lines.append(f"    controller._emit(ctx, s{k}, {dest!r})")
+            continue
+        if dest in _RECEIVER_SOURCE:
+            receiver = _RECEIVER_SOURCE[dest]
+        elif dest in RECEIVERS:
+            env[f"r{k}"] = RECEIVERS[dest]
+            receiver = f"r{k}(agent, ctx)"
+        else:
+            receiver = f"ctx.targets.get({dest!r})"
+        lines += [
+            f"    receiver = {receiver}",
+            "    if receiver is not None:",
+            "        out = ctx.out",
+            "        if ctx.payload_for:",
+            f"            out = ctx.payload_for.get({dest!r}) or out",
+            f"        send(Message(s{k}, agent, receiver, ctx.cause, out))",
+        ]
+    lines.append("    return True")
+    return "\n".join(lines)
+
+
+def compile_firing(rule: Rule) -> Firing:
+    """The row's firing function, generated from the row's data."""
+    env: dict[str, object] = {"Context": Context, "Message": Message}
+    exec(_firing_source(rule, env), env)  # the source is built from the table's data only
+    return env["fire"]
 
 
 def compile_rule(rule: Rule) -> CompiledRule:
-    """A row with its action names resolved."""
-    return CompiledRule(
-        rule=rule,
-        label=rule.label,
-        actions=tuple(ACTIONS[name] for name in rule.actions),
-        updates=tuple(rule.updates.items()),
-        outputs=tuple(rule.outputs),
-        only_defers=rule.actions == ("DEFER",) and ACTIONS["DEFER"] is act_defer,
-        keeps_payload=KEEPS_PAYLOAD.issuperset(rule.actions),
-    )
+    """A row with its firing generated."""
+    return CompiledRule(rule=rule, label=rule.label, fire=compile_firing(rule))
 
 
 COMPILED: dict[int, CompiledRule] = {id(rule): compile_rule(rule) for rule in TABLE}

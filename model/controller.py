@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from model.actions import PREDICATES, Context
@@ -95,24 +94,7 @@ class Controller:
                 f"(SF={agent.SF}, R={agent.R}, A={agent.A}, RN={agent.RN}, F={agent.F}, "
                 f"B={agent.B}) from {None if msg.sender is None else msg.sender.unique_id}"
             )
-        if rule.only_defers:  # what act_defer does, without the payload copy it never reads
-            agent.deferred.append(msg)
-            self.fired[rule.label] += 1
-            return False
-        payload = msg.payload
-        if not rule.keeps_payload or payload.first:  # (``first`` is never carried on)
-            payload = payload.copy()
-        ctx = Context(self.model, agent, msg, payload, msg.cause)
-        for action in rule.actions:
-            action(ctx)
-        self.fired[rule.label] += 1
-        if ctx.deferred:
-            return False
-        for name, value in rule.updates:
-            setattr(agent, name, value)
-        for signal, dest in rule.outputs:
-            self._emit(ctx, signal, dest)
-        return True
+        return rule.fire(self, agent, msg)  # generated from the row (model.compiled)
 
     def run_internal(self, agent: FormationAgent) -> None:
         """Fire the leader's internal rows (input signal None) until none applies."""
@@ -140,31 +122,16 @@ class Controller:
                 return
 
     def _emit(self, ctx: Context, signal: Signal, dest: str) -> None:
+        """Send an output to the agent itself (fired at once) or to both neighbours."""
         agent = ctx.agent
         if dest == "self":
             self.fire(agent, Message(signal, None, agent, ctx.cause, ctx.out))
             return
-        if dest == "both":
-            receivers: tuple = ((agent.left_n, "left"), (agent.right_n, "right"))
-        else:
-            find = _RECEIVER.get(dest)
-            receivers = ((ctx.targets.get(dest) if find is None else find(agent, ctx), dest),)
         payload_for = ctx.payload_for
-        for receiver, key in receivers:
+        for receiver, key in ((agent.left_n, "left"), (agent.right_n, "right")):
             if receiver is None:
                 continue
             payload = ctx.out
             if payload_for:
                 payload = payload_for.get(key) or payload_for.get(dest) or payload
             self.model.network.send(Message(signal, agent, receiver, ctx.cause, payload))
-
-
-#: Where a named output goes, for the destinations that are not ``self``, ``both`` or a target.
-_RECEIVER: dict[str, Callable[[FormationAgent, Context], FormationAgent | None]] = {
-    "left": lambda agent, ctx: agent.left_n,
-    "right": lambda agent, ctx: agent.right_n,
-    "sender": lambda agent, ctx: ctx.msg.sender,
-    "inward": lambda agent, ctx: agent.neighbour(agent.inward_side),
-    "outward": lambda agent, ctx: agent.neighbour(agent.outward_side),
-    "join_side": lambda agent, ctx: agent.neighbour(agent.join_side),
-}
