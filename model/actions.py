@@ -62,29 +62,25 @@ def set_counts(agent: FormationAgent, diff: int) -> None:
 
 
 # --- movement (Table 3.1) ----------------------------------------------------------------
-def _forward(ctx: Context, dist: float) -> None:
-    ctx.agent.move_by(0.0, dist)
-
-
 def act_f(ctx: Context) -> None:
     """F: go forward one position, in a wedge (section 3.2: line and column only relink)."""
     if ctx.agent.F is Formation.WEDGE:
-        _forward(ctx, 1.0)
+        ctx.agent.move_by(0.0, 1.0)
 
 
 def act_f2(ctx: Context) -> None:
     """F2: go forward two positions."""
-    _forward(ctx, 2.0)
+    ctx.agent.move_by(0.0, 2.0)
 
 
 def act_fa(ctx: Context) -> None:
     """FA: go forward the distance received in A."""
-    _forward(ctx, ctx.out.a)
+    ctx.agent.move_by(0.0, ctx.out.a)
 
 
 def act_wa(ctx: Context) -> None:
     """WA: wait while the formation covers A, i.e. fall back A in the formation frame."""
-    _forward(ctx, -ctx.out.a)
+    ctx.agent.move_by(0.0, -ctx.out.a)
 
 
 def act_mr(ctx: Context) -> None:

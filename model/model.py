@@ -400,9 +400,9 @@ class FormationModel(Model):
         """Sequential mode: once all is quiet, the next free agent comes after the interval."""
         if (
             self._waiting_arrivals
+            and self.network.idle
             and not self._next_arrival_due
             and not self.failures.healing
-            and self.network.idle
             and not self._pending_orders
             and self.time >= self._motion_end
         ):

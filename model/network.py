@@ -143,17 +143,18 @@ class Network:
         """Deliver every message due now, in order, then schedule the next delivery."""
         self._event = None
         self._event_time = math.inf
-        now = self._model.time
+        now = self._model._time  # model.time, without the observable's descriptor
         queue = self._queue
-        while queue and queue[0][0] <= now:
-            _, _, message = heappop(queue)
+        if queue and queue[0][0] <= now:
             self.last_delivery = now
-            self._deliver(message)
+        deliver = self._deliver
+        while queue and queue[0][0] <= now:
+            deliver(heappop(queue)[2])
         # Messages sent while delivering may have scheduled a later event than the earliest
         # message still waiting: the next delivery is always at the head of the queue.
         if queue and queue[0][0] < self._event_time:
             self._wake_at(queue[0][0])
-        if len(self._link_clock) > self._prune_at:
+        if self._link_clock and len(self._link_clock) > self._prune_at:
             # A link whose last message is delivered constrains nothing: drop it. The next
             # prune waits until the table has doubled, so pruning stays O(1) per message.
             self._link_clock = {k: v for k, v in self._link_clock.items() if v > now}
