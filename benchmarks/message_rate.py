@@ -16,6 +16,7 @@ import heapq
 import itertools
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 if __package__ in (None, ""):
@@ -144,11 +145,100 @@ def network_path(messages: int) -> None:
     )
 
 
+class _Member:
+    """The least state a member of the floor loop needs."""
+
+    __slots__ = ("R", "SF", "left_n", "received", "right_n", "y")
+
+    def __init__(self) -> None:
+        self.SF, self.R, self.y, self.received = 1, 2, 0.0, 0
+        self.left_n: _Member | None = None
+        self.right_n: _Member | None = None
+
+
+class _Cause:
+    """A join's message count, as one attribute."""
+
+    __slots__ = ("messages",)
+
+    def __init__(self) -> None:
+        self.messages = 0
+
+
+def floor_hops(messages: int, chain: int = 1_000) -> float:
+    """Seconds for ``messages`` hops of the least a protocol hop can do in CPython.
+
+    One wave runs along a chain of members, one hop per time unit, as a join's wave does in
+    the one-sided wedge. Each hop: the deliveries of one time instant taken in order from a
+    time-bucketed queue (cheaper than a heap here), a step tick counted, the row found by the
+    signal and tested on two state variables, a move, an address stored, the next message
+    queued, and the counts by signal, by cause and by receiver kept as plain increments. No
+    Mesa, no rule table, no Message object: a lower bound for any per-message engine in
+    pure Python, not a design.
+    """
+    members = [_Member() for _ in range(chain)]
+    for inner, outer in itertools.pairwise(members):
+        inner.left_n, outer.right_n = outer, inner
+    by_signal = [0] * 8
+    fired = [0] * 8
+    done = steps = 0
+
+    def forward(agent: _Member, message: tuple, push: Callable[[tuple], None]) -> None:
+        if agent.SF == 1 and agent.R == 2:  # the row's guard
+            fired[3] += 1
+            agent.y += 1.0  # F
+            agent.right_n = message[1]  # RNSA
+            receiver = agent.left_n
+            if receiver is not None:
+                cause = message[3]
+                push((7, agent, receiver, cause))
+                by_signal[7] += 1
+                cause.messages += 1
+                receiver.received += 1
+
+    rows = [None] * 7 + [forward]
+    t0 = time.perf_counter()
+    while done < messages:
+        buckets = {1.0: [(7, members[0], members[1], _Cause())]}
+        times = [1.0]
+        tick = 1.0
+        while times and done < messages:
+            now = heapq.heappop(times)
+            while tick <= now:
+                steps += 1
+                tick += 1.0
+            batch = buckets.pop(now)
+            later = buckets[now + 1.0] = []
+            heapq.heappush(times, now + 1.0)
+            for message in batch:
+                done += 1
+                rows[message[0]](message[2], message, later.append)
+            if not later:
+                del buckets[now + 1.0]
+                times.remove(now + 1.0)
+    return time.perf_counter() - t0
+
+
+def floor_rate(messages: int) -> None:
+    """Print the floor loop's cost per hop against the bare heapq loop, timed in alternation."""
+    seconds = bare = 0.0
+    for _ in range(max(1, messages // CHUNK)):
+        seconds += floor_hops(CHUNK)
+        bare += bare_heapq(CHUNK)
+    total = max(1, messages // CHUNK) * CHUNK
+    print(
+        f"{'floor: least work per hop in CPython':44} {total:>10,} msgs {seconds:8.2f} s "
+        f"{total / seconds:>10,.0f} msg/s {seconds / total * 1e6:6.2f} us/msg | heapq "
+        f"{bare / total * 1e6:5.2f} us/event | ratio {seconds / bare:6.1f}"
+    )
+
+
 def main() -> None:
     """Print the rate figures (``--quick``: smaller sizes, for a smoke check)."""
     quick = "--quick" in sys.argv[1:]
     n_full, n_big, budget = (200, 2_000, 50_000) if quick else (1_000, 10_000, 1_000_000)
     print("## message rate: the model against a bare heapq loop (same process, same count)")
+    floor_rate(20_000 if quick else 200_000)
     network_path(20_000 if quick else 200_000)
     model_rate(f"one-sided wedge n={n_full:,}, whole run", one_sided_wedge(n_full), None)
     model_rate(

@@ -57,7 +57,7 @@ def _firing_source(rule: Rule, env: dict[str, object]) -> str:
         # What act_defer does, without the payload copy it never reads.
         lines += [
             "    agent.deferred.append(msg)",
-            "    controller.fired[LABEL] += 1",
+            "    controller.fired_counts[LABEL] += 1",
             "    return False",
         ]
         return "\n".join(lines)
@@ -71,7 +71,7 @@ def _firing_source(rule: Rule, env: dict[str, object]) -> str:
     for k, name in enumerate(rule.actions):
         env[f"a{k}"] = ACTIONS[name]
         lines.append(f"    a{k}(ctx)  # {name}")
-    lines.append("    controller.fired[LABEL] += 1")
+    lines.append("    controller.fired_counts[LABEL] += 1")
     if "DEFER" in rule.actions:
         lines.append("    if ctx.deferred:")
         lines.append("        return False")

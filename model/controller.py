@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections import Counter
+from collections import Counter, defaultdict
 from typing import TYPE_CHECKING
 
 from model.actions import PREDICATES, Context
@@ -74,7 +74,13 @@ class Controller:
 
     def __init__(self, model: FormationModel) -> None:
         self.model = model
-        self.fired: Counter[str] = Counter()
+        # Firings by row label, written on the hot path (see Network.signal_counts).
+        self.fired_counts: defaultdict[str, int] = defaultdict(int)
+
+    @property
+    def fired(self) -> Counter[str]:
+        """Firings by row label (a copy)."""
+        return Counter(self.fired_counts)
 
     def deliver(self, msg: Message) -> None:
         """A message reaches its receiver: fire its row, then any mail it was keeping."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections import Counter
+from collections import Counter, defaultdict
 from collections.abc import Callable
 from heapq import heappop, heappush
 from typing import TYPE_CHECKING
@@ -71,12 +71,30 @@ class Network:
         self._event_id = 0
         self._virtual = False
         self.total = 0
-        self.by_signal: Counter[str] = Counter()
-        self.by_cause: Counter[tuple[str, int]] = Counter()
-        self.received: Counter[int] = Counter()
+        # The counts, written on the hot path: a Counter's subscript costs about three times a
+        # dict's (it is a Python subclass), so they are C defaultdicts, read through the
+        # Counter views below (a defaultdict read would insert the key it misses).
+        self.signal_counts: defaultdict[str, int] = defaultdict(int)
+        self.cause_counts: defaultdict[tuple[str, int], int] = defaultdict(int)
+        self.receiver_counts: defaultdict[int, int] = defaultdict(int)
         self.last_delivery = 0.0
         self.trace: list[dict] | None = None
         self.reliable: ReliableLinks | None = None
+
+    @property
+    def by_signal(self) -> Counter[str]:
+        """Messages sent, by signal name (a copy)."""
+        return Counter(self.signal_counts)
+
+    @property
+    def by_cause(self) -> Counter[tuple[str, int]]:
+        """Messages sent, by cause: ("join", k), ("balance", k), ... (a copy)."""
+        return Counter(self.cause_counts)
+
+    @property
+    def received(self) -> Counter[int]:
+        """Messages sent to each agent, by unique_id (a copy)."""
+        return Counter(self.receiver_counts)
 
     @property
     def idle(self) -> bool:
@@ -103,9 +121,9 @@ class Network:
         signal = message.signal
         if signal not in NOT_MESSAGES:
             self.total += 1
-            self.by_signal[_NAMES[signal]] += 1
-            self.by_cause[message.cause] += 1
-            self.received[message.receiver.unique_id] += 1
+            self.signal_counts[_NAMES[signal]] += 1
+            self.cause_counts[message.cause] += 1
+            self.receiver_counts[message.receiver.unique_id] += 1
         if self.trace is not None:
             self.trace.append({**message.describe(), "due": due})
         if due < self._event_time:

@@ -12,7 +12,7 @@ numpy arrays (``WaveEngine.owns``); the first look at any agent's offset writes 
 from __future__ import annotations
 
 import math
-from collections import Counter
+from collections import defaultdict
 from fractions import Fraction
 from typing import TYPE_CHECKING
 
@@ -159,7 +159,7 @@ class WaveEngine:
         agent_at = self.agent_at
         for uid, xx, yy in zip(uids.tolist(), x.tolist(), y.tolist(), strict=True):
             agent_at[uid]._offset = [xx, yy]
-        received = self.model.network.received
+        received = self.model.network.receiver_counts
         for uid, rr in zip(uids.tolist(), r.tolist(), strict=True):
             if rr:
                 received[uid] += rr
@@ -454,7 +454,7 @@ class WaveEngine:
     def _apply(self, newcomer: FormationAgent, member: FormationAgent, plan: dict) -> None:
         """Every effect, count and record of the planned join, as if delivered one by one."""
         model = self.model
-        fired = model.controller.fired
+        fired = model.controller.fired_counts
         f = self.formation
         js, s, j, other, outer = plan["js"], plan["s"], plan["j"], plan["other"], plan["outer"]
         i_met = plan["i_met"]
@@ -553,7 +553,7 @@ class WaveEngine:
     def _balance(self, leader: FormationAgent, bal: dict) -> None:
         """Table 3.3 k/n, u/w (or the line's), v/x, y/z, r: applied to the heavy side at once."""
         model = self.model
-        fired = model.controller.fired
+        fired = model.controller.fired_counts
         wedge = self.formation is Formation.WEDGE
         hs, h = bal["hs"], bal["h"]
         c = self.c
@@ -608,17 +608,17 @@ class WaveEngine:
     def _count(self, sent: list[tuple[Signal, int]], cause: tuple[str, int]) -> None:
         """Count messages as the network does at sending."""
         net = self.model.network
-        by_signal = net.by_signal
+        by_signal = net.signal_counts
         total = 0
         for signal, k in sent:
             if k:
                 by_signal[signal.value] += k
                 total += k
         net.total += total
-        net.by_cause[cause] += total
+        net.cause_counts[cause] += total
 
 
-def _add(counter: Counter, key: object, k: int) -> None:
+def _add(counter: defaultdict, key: object, k: int) -> None:
     """Add k to a counter, leaving absent keys absent when k is 0 (as one-by-one counting)."""
     if k:
         counter[key] += k
