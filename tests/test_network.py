@@ -17,7 +17,8 @@ def record_deliveries(model: FormationModel) -> list[tuple[float, float, int, in
 
     def sending(msg):
         send(msg)
-        dues[id(msg)] = (network._link_clock[(id(msg.sender), id(msg.receiver))], next(sent))
+        due = next(due for due, _, queued in network._queue if queued is msg)
+        dues[id(msg)] = (due, next(sent))
 
     def delivering(msg):
         due, order = dues.pop(id(msg))
