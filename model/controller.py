@@ -64,6 +64,15 @@ def _select(agent: FormationAgent, msg: Message) -> CompiledRule | None:
     return SELECT_ALL[msg.signal](agent, msg)
 
 
+def _no_rule(agent: FormationAgent, msg: Message) -> ProtocolError:
+    """The error for a message no row fires for."""
+    return ProtocolError(
+        f"no rule for {msg.signal} at agent {agent.unique_id} "
+        f"(SF={agent.SF}, R={agent.R}, A={agent.A}, RN={agent.RN}, F={agent.F}, "
+        f"B={agent.B}) from {None if msg.sender is None else msg.sender.unique_id}"
+    )
+
+
 def _blocking(agent: FormationAgent) -> tuple:
     """What the deferral rows look at: mail is retried only when it changes."""
     return (agent.SF, agent.pending_side, agent.busy_with, agent.held)
@@ -86,7 +95,10 @@ class Controller:
         """A message reaches its receiver: fire its row, then any mail it was keeping."""
         agent = msg.receiver
         before = (agent.SF, agent.pending_side, agent.busy_with, agent.held)  # _blocking(agent)
-        if self.fire(agent, msg) and agent.deferred and _blocking(agent) != before:
+        rule = _select(agent, msg)  # (what fire() does, one call less per message)
+        if rule is None:
+            raise _no_rule(agent, msg)
+        if rule.fire(self, agent, msg) and agent.deferred and _blocking(agent) != before:
             self._drain(agent)
         if agent.SF is IN_FORMATION and agent.R is LEADER:  # agent.is_leader, inline
             self.run_internal(agent)
@@ -95,11 +107,7 @@ class Controller:
         """Fire the matching row; False if the row only deferred the message."""
         rule = _select(agent, msg)
         if rule is None:
-            raise ProtocolError(
-                f"no rule for {msg.signal} at agent {agent.unique_id} "
-                f"(SF={agent.SF}, R={agent.R}, A={agent.A}, RN={agent.RN}, F={agent.F}, "
-                f"B={agent.B}) from {None if msg.sender is None else msg.sender.unique_id}"
-            )
+            raise _no_rule(agent, msg)
         return rule.fire(self, agent, msg)  # generated from the row (model.compiled)
 
     def run_internal(self, agent: FormationAgent) -> None:
