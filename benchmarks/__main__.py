@@ -2,7 +2,7 @@
 
 Run: .venv/bin/python -m benchmarks [--quick] [--sweep] [NAME ...]
   --quick  smaller sizes (a smoke check of the benchmarks themselves, seconds)
-  --sweep  also (re)run the default sweep on 1 and 2 workers (about 14 minutes)
+  --sweep  also (re)run the default sweep on 1 and 2 workers (about 7 minutes)
   NAME     only these modules (e.g. message_rate memory)
 """
 

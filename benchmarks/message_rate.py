@@ -5,7 +5,10 @@ end, so the k-th join's waves cross all k members. At n = 1,000 the whole run is
 at n = 10,000 a whole run (about 5e7 messages) would take hours here, so only its first
 1,000,000 messages are (about its first 1,400 joins). Each ratio is of
 two figures taken in the same run: the model, then the same number of no-op events through
-a bare heapq loop (each event scheduling the next, as a wave's hops do).
+a bare heapq loop (each event scheduling the next, as a wave's hops do). Two more lines
+bound the model from below: the message path alone (the network and event loop with a
+handler that does nothing) and the floor (``floor_hops``: the least a protocol hop can do in
+hand-written CPython).
 
 Run: .venv/bin/python -m benchmarks message_rate   (or benchmarks/message_rate.py [--quick])
 """

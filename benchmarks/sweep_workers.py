@@ -1,6 +1,6 @@
 """The default sweep on 1 and 2 workers: both wall times, the speed-up, identical results.
 
-It takes about 14 minutes, so it runs only with --sweep; without it, the figures last
+It takes about 7 minutes, so it runs only with --sweep; without it, the figures last
 measured are printed, marked as such.
 
 Run: .venv/bin/python -m benchmarks sweep_workers --sweep
@@ -21,7 +21,7 @@ from batch import load_sweep, read_table, run_sweep
 SWEEP_FILE = Path(__file__).resolve().parents[1] / "batch" / "sweeps" / "default.toml"
 
 #: The last measurement (1,350 runs, 14 December 2026, after the cheap message path).
-LAST_MEASURED = {"1 worker": 528.3, "2 workers": 292.9}
+LAST_MEASURED = {"1 worker": 278.4, "2 workers": 132.3}
 
 
 def timed(workers: int, out: str) -> float:
@@ -38,7 +38,7 @@ def main() -> None:
     if "--sweep" not in sys.argv[1:]:
         one, two = LAST_MEASURED["1 worker"], LAST_MEASURED["2 workers"]
         print(
-            f"not rerun (give --sweep, ~14 min); last measured: "
+            f"not rerun (give --sweep, ~7 min); last measured: "
             f"1 worker {one:.1f} s, 2 workers {two:.1f} s, speed-up {one / two:.2f}\n"
         )
         return
