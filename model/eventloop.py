@@ -112,28 +112,42 @@ class EventLoop:
             while mesa_events and mesa_events[0]._canceled:
                 heappop(mesa_events)
             head = mesa_events[0] if mesa_events else None
+            head_time = INFINITY if head is None else head.time
             due = network._event_time
             tick = self._tick_time
             # The common cases first: the next delivery comes strictly before anything else,
-            # or the tick does (it goes before a delivery at the same time: higher priority).
-            if due <= until and due < tick and (head is None or due < head.time):
+            # or the tick does (it goes before a delivery at the same time: higher priority),
+            # or nothing is due by ``until``.
+            if due <= until and due < tick and due < head_time:
                 kind, at = 2, due
             elif (
                 tick <= until
                 and tick <= due
                 and (
-                    head is None
-                    or tick < head.time
+                    tick < head_time
                     or (
-                        tick == head.time
+                        tick == head_time
                         and (TICK, self._tick_id) < (head.priority, head.unique_id)
                     )
                 )
             ):
                 kind, at = 1, tick
+            elif due > until and tick > until and head_time > until:
+                if now != until:
+                    model.time = now = until
+                if horizon is None:
+                    return True
+                # Between two steps: what run_to_rest checked after each step() and before
+                # the next.
+                if deadline is not None and perf_counter() > deadline:
+                    return False
+                if not model.running or now >= horizon():
+                    return True
+                until = now + 1
+                continue
             else:  # the earliest of the three sources, by (time, priority, creation id)
                 kind = 0
-                best = (head.time, head.priority, head.unique_id) if head is not None else None
+                best = (head_time, head.priority, head.unique_id) if head is not None else None
                 if tick <= until:
                     key = (tick, TICK, self._tick_id)
                     if best is None or key < best:
@@ -142,20 +156,7 @@ class EventLoop:
                     key = (due, DEFAULT, network._event_id)
                     if best is None or key < best:
                         kind, best = 2, key
-                if best is None or best[0] > until:
-                    if now != until:
-                        model.time = now = until
-                    if horizon is None:
-                        return True
-                    # Between two steps: what run_to_rest checked after each step() and before
-                    # the next.
-                    if deadline is not None and perf_counter() > deadline:
-                        return False
-                    if not model.running or now >= horizon():
-                        return True
-                    until = now + 1
-                    continue
-                at = best[0]
+                at = best[0]  # (at or before until: something is, or the branch above ran)
             if now != at:
                 now = at
                 if observed:
