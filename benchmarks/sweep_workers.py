@@ -20,7 +20,7 @@ from batch import load_sweep, read_table, run_sweep
 
 SWEEP_FILE = Path(__file__).resolve().parents[1] / "batch" / "sweeps" / "default.toml"
 
-#: The last measurement (1,350 runs, 14 December 2026, after the cheap message path).
+#: The last measurement (1,350 runs, 14 December 2026, with the generated row firings).
 LAST_MEASURED = {"1 worker": 278.4, "2 workers": 132.3}
 
 
