@@ -130,7 +130,7 @@ def network_path(messages: int) -> None:
         """Nothing to do between deliveries here."""
 
     # 64 hops per time unit, so that the step tick is a small share.
-    network = Network(model, lambda: 1.0 / 64, deliver, after_batch)
+    network = Network(model, lambda: 1.0 / 64, deliver, after_batch, constant_latency=1.0 / 64)
     model.network = network
     network.send(Message(Signal.R_MOVE, a, b, ("join", 0)))
     seconds = bare = 0.0

@@ -41,7 +41,7 @@ def next_event_id() -> int:
 
 
 def time_is_observed(model: FormationModel) -> bool:
-    """True when someone subscribed to changes of ``model.time`` (the app does)."""
+    """True when someone subscribed to changes of ``model.time`` (``model.observe``)."""
     return model._has_subscribers("time", ObservableSignals.CHANGED)
 
 
@@ -170,6 +170,9 @@ class EventLoop:
                 if log_steps:
                     _mesa_logger.info(f"Step {model.steps} at time {now}")
                 user_step()
+                # (the user's step may have subscribed to the clock or changed the log level)
+                observed = time_is_observed(model)
+                log_steps = _mesa_logger.isEnabledFor(logging.INFO)
                 gen._execution_count += 1
                 self._tick_time = now + (gen._get_interval() if interval is None else interval)
                 self._tick_id = next(EVENT_IDS)

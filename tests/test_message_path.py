@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from mesa import Model
+from mesa.experimental.mesa_signals import ObservableSignals
 
 from model import FormationModel
 from model.actions import ACTIONS, KEEPS_PAYLOAD, Context
@@ -110,4 +111,32 @@ def test_outside_events_interleave_with_deliveries_as_in_mesa():
         else:
             Model._advance_time(model, 20.0)  # Mesa's own loop, every event a Mesa event
         runs.append((model.marks, model.network.total, model.steps, model.snapshot()))
+    assert runs[0] == runs[1]
+
+
+class Watched(FormationModel):
+    """Subscribes to the clock from inside its own step, as a user's model might."""
+
+    def step(self) -> None:
+        super().step()
+        if self.steps == 2:
+            self.observe("time", ObservableSignals.CHANGED, self.seen)
+
+    def seen(self, signal) -> None:
+        """Record every clock change reported."""
+        self.times.append(signal.additional_kwargs["new"])
+
+
+def test_a_clock_subscription_made_mid_run_is_notified_as_in_mesa():
+    """The loop sets the clock without the observable only while no one listens."""
+    runs = []
+    for use_loop in (True, False):
+        model = Watched(n_agents=6, arrival_interval=0.0, latency=0.3, rng=1)
+        model.times = []
+        if use_loop:
+            model.run_until(12.0)
+        else:
+            Model._advance_time(model, 12.0)  # Mesa's own loop, every event a Mesa event
+        runs.append(model.times)
+    assert len(runs[0]) > 5
     assert runs[0] == runs[1]
