@@ -244,6 +244,9 @@ class Spatial:
         if self.p.obstacles:
             self._ride()
         for agent in list(self.detouring):
+            if model.failures.is_gone(agent):  # it failed or left while on its detour
+                self._end_detour(agent, recovered=False)
+                continue
             self._detour_step(agent)
 
     def _member_points(self) -> tuple[list[FormationAgent], np.ndarray]:
@@ -427,17 +430,32 @@ class Spatial:
         model, d = self.model, agent.detour
         now = model.time + MOTION_DT  # the last leg ends at the end of this tick
         error = math.hypot(*(d.pos - self._slot_world(agent, MOTION_DT))) / model.spacing
+        self._end_detour(agent, recovered=True, end=now, error=error)
+
+    def _end_detour(
+        self,
+        agent: FormationAgent,
+        recovered: bool,
+        end: float | None = None,
+        error: float | None = None,
+    ) -> None:
+        """Record the detour's episode and drop it; an unrecovered agent stays where it is."""
+        model, d = self.model, agent.detour
+        end = model.time if end is None else end
         self.episodes.append(
             {
                 "agent": agent.unique_id,
                 "start": d.start,
-                "end": now,
-                "legs": len(d.logged(now)),
-                "log": d.logged(now),
-                "recovered": True,
+                "end": end,
+                "legs": len(d.logged(end)),
+                "log": d.logged(end),
+                "recovered": recovered,
                 "recovery_error": error,
             }
         )
+        if not recovered:
+            agent.world_pos = d.pos.copy()
+            agent.position = agent.world_pos
         agent.detour = None
         self.detouring.remove(agent)
 
@@ -447,20 +465,7 @@ class Spatial:
         agent.world_pos = d.pos.copy()
         agent.position = agent.world_pos
         model.failures.leave_now(agent)  # the graceful leave of section 11: rows x20-x35
-        self.episodes.append(
-            {
-                "agent": agent.unique_id,
-                "start": d.start,
-                "end": model.time,
-                "legs": len(d.logged(model.time)),
-                "log": d.logged(model.time),
-                "recovered": False,
-                "recovery_error": None,
-            }
-        )
-        agent.detour = None
-        agent.position = agent.world_pos
-        self.detouring.remove(agent)
+        self._end_detour(agent, recovered=False)
         self.lost_to_timeout += 1
         self.departed_at[agent] = model.time
         course = float(model.rng.uniform(0.0, 2.0 * math.pi))

@@ -174,6 +174,28 @@ def test_the_initial_leader_lost_to_the_timeout_hands_the_lead_on():
     assert first.SF is Status.IN_FORMATION  # it found the formation again
 
 
+def test_a_member_that_fails_on_its_detour_stops_there_and_the_formation_heals():
+    """Found by review: the detour went on after the failure and its timeout left twice."""
+    model = FormationModel(
+        mode="spatial",
+        n_agents=7,
+        formation_velocity=0.0,
+        obstacles=[{"circle": [0.5, 8.0, 1.5]}],
+        recovery_timeout=8.0,
+        failures=1,
+        latency=0.5,
+        rng=117,
+    )
+    snap = model.run_to_rest()
+    m = snap["metrics"]
+    assert model.at_rest() and invariants.violations(snap) == []
+    assert m["failures"] == 1 and m["heals_valid"] == m["failures"] + m["leaves"]
+    dead = next(h["agent"] for h in model.failures.heals if h["kind"] == "fail")
+    ended = [e for e in model.spatial.episodes if e["agent"] == dead]
+    assert ended and not ended[-1]["recovered"]  # its detour ended where it failed
+    assert dead not in {a.unique_id for a in model.spatial.detouring}
+
+
 @settings(max_examples=12, deadline=None)
 @given(
     seed=st.integers(0, 2**32 - 1),
