@@ -108,6 +108,8 @@ class EventLoop:
         now = model.time
         observed = time_is_observed(model)
         log_steps = _mesa_logger.isEnabledFor(logging.INFO)
+        own = type(model).step
+        user_code = (own.__module__, own.__qualname__) != ("model.model", "FormationModel.step")
         while True:
             while mesa_events and mesa_events[0]._canceled:
                 heappop(mesa_events)
@@ -170,9 +172,9 @@ class EventLoop:
                 if log_steps:
                     _mesa_logger.info(f"Step {model.steps} at time {now}")
                 user_step()
-                # (the user's step may have subscribed to the clock or changed the log level)
-                observed = time_is_observed(model)
-                log_steps = _mesa_logger.isEnabledFor(logging.INFO)
+                if user_code:  # a subclass's step may subscribe to the clock or change the log
+                    observed = time_is_observed(model)
+                    log_steps = _mesa_logger.isEnabledFor(logging.INFO)
                 gen._execution_count += 1
                 self._tick_time = now + (gen._get_interval() if interval is None else interval)
                 self._tick_id = next(EVENT_IDS)
