@@ -9,7 +9,7 @@ from model.actions import PREDICATES, Context
 from model.compiled import SELECT_ALL, SELECT_UNBLOCKED, CompiledRule
 from model.messages import Message, Payload
 from model.rules import TABLE, Rule
-from model.state import Role, Signal, Status
+from model.state import Signal, Status
 
 if TYPE_CHECKING:
     from model.agents import FormationAgent
@@ -18,7 +18,6 @@ if TYPE_CHECKING:
 INTERNAL_CAUSE = ("internal", -1)
 MAX_INTERNAL_FIRINGS = 32
 IN_FORMATION = Status.IN_FORMATION
-LEADER = Role.LEADER
 
 
 class ProtocolError(RuntimeError):
@@ -64,15 +63,6 @@ def _select(agent: FormationAgent, msg: Message) -> CompiledRule | None:
     return SELECT_ALL[msg.signal](agent, msg)
 
 
-def _no_rule(agent: FormationAgent, msg: Message) -> ProtocolError:
-    """The error for a message no row fires for."""
-    return ProtocolError(
-        f"no rule for {msg.signal} at agent {agent.unique_id} "
-        f"(SF={agent.SF}, R={agent.R}, A={agent.A}, RN={agent.RN}, F={agent.F}, "
-        f"B={agent.B}) from {None if msg.sender is None else msg.sender.unique_id}"
-    )
-
-
 def _blocking(agent: FormationAgent) -> tuple:
     """What the deferral rows look at: mail is retried only when it changes."""
     return (agent.SF, agent.pending_side, agent.busy_with, agent.held)
@@ -95,19 +85,20 @@ class Controller:
         """A message reaches its receiver: fire its row, then any mail it was keeping."""
         agent = msg.receiver
         before = (agent.SF, agent.pending_side, agent.busy_with, agent.held)  # _blocking(agent)
-        rule = _select(agent, msg)  # (what fire() does, one call less per message)
-        if rule is None:
-            raise _no_rule(agent, msg)
-        if rule.fire(self, agent, msg) and agent.deferred and _blocking(agent) != before:
+        if self.fire(agent, msg) and agent.deferred and _blocking(agent) != before:
             self._drain(agent)
-        if agent.SF is IN_FORMATION and agent.R is LEADER:  # agent.is_leader, inline
+        if agent.is_leader:
             self.run_internal(agent)
 
     def fire(self, agent: FormationAgent, msg: Message) -> bool:
         """Fire the matching row; False if the row only deferred the message."""
         rule = _select(agent, msg)
         if rule is None:
-            raise _no_rule(agent, msg)
+            raise ProtocolError(
+                f"no rule for {msg.signal} at agent {agent.unique_id} "
+                f"(SF={agent.SF}, R={agent.R}, A={agent.A}, RN={agent.RN}, F={agent.F}, "
+                f"B={agent.B}) from {None if msg.sender is None else msg.sender.unique_id}"
+            )
         return rule.fire(self, agent, msg)  # generated from the row (model.compiled)
 
     def run_internal(self, agent: FormationAgent) -> None:

@@ -383,18 +383,14 @@ class FormationModel(Model):
 
     def _deliver(self, message: Message) -> None:
         """Hand a message to the controller; one addressed to a gone member is lost."""
-        if message.receiver.unique_id not in self.failures.gone:  # failures.is_gone, inline
+        if not self.failures.is_gone(message.receiver):
             self.controller.deliver(message)
 
     def _after_batch(self) -> None:
         """After each delivery batch: heals and departures, switch orders, the next arrival."""
-        failures = self.failures
-        if failures._open is not None or failures.requests:  # (poll's own first test)
-            failures.poll()
-        if self._pending_orders:
-            self._deliver_orders()
-        if self._waiting_arrivals:
-            self._maybe_next_arrival()
+        self.failures.poll()
+        self._deliver_orders()
+        self._maybe_next_arrival()
 
     def _maybe_next_arrival(self) -> None:
         """Sequential mode: once all is quiet, the next free agent comes after the interval."""

@@ -127,11 +127,7 @@ class Network:
         if self.trace is not None:
             self.trace.append({**message.describe(), "due": due})
         if due < self._event_time:
-            if self._virtual and self._event is None:  # what _wake_at does, inline
-                self._event_time = due
-                self._event_id = next(EVENT_IDS)
-            else:
-                self._wake_at(due)
+            self._wake_at(due)
 
     def _wake_at(self, due: float) -> None:
         """(Re)schedule the delivery event, as a real Mesa event or a virtual one."""
