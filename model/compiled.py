@@ -24,18 +24,16 @@ if TYPE_CHECKING:
     from model.agents import FormationAgent
     from model.controller import Controller
 
-#: Where a named output goes, for the destinations that are not ``self``, ``both`` or a target
-#: an action names (``ctx.targets``).
-RECEIVERS: dict[str, Callable[[FormationAgent, Context], FormationAgent | None]] = {
-    "left": lambda agent, ctx: agent.left_n,
-    "right": lambda agent, ctx: agent.right_n,
-    "sender": lambda agent, ctx: ctx.msg.sender,
-    "inward": lambda agent, ctx: agent.neighbour(agent.inward_side),
-    "outward": lambda agent, ctx: agent.neighbour(agent.outward_side),
-    "join_side": lambda agent, ctx: agent.neighbour(agent.join_side),
+#: Where a named output goes, as an expression of the generated code, for the destinations
+#: that are not ``self``, ``both`` or a target an action names (``ctx.targets``).
+RECEIVERS: dict[str, str] = {
+    "left": "agent.left_n",
+    "right": "agent.right_n",
+    "sender": "msg.sender",
+    "inward": "agent.neighbour(agent.inward_side)",
+    "outward": "agent.neighbour(agent.outward_side)",
+    "join_side": "agent.neighbour(agent.join_side)",
 }
-#: The same, as expressions for the generated code where one is a plain attribute.
-_RECEIVER_SOURCE = {"left": "agent.left_n", "right": "agent.right_n", "sender": "msg.sender"}
 
 Firing = Callable[["Controller", "FormationAgent", Message], bool]
 
@@ -85,13 +83,7 @@ def _firing_source(rule: Rule, env: dict[str, object]) -> str:
         if dest in ("self", "both"):
             lines.append(f"    controller._emit(ctx, s{k}, {dest!r})")
             continue
-        if dest in _RECEIVER_SOURCE:
-            receiver = _RECEIVER_SOURCE[dest]
-        elif dest in RECEIVERS:
-            env[f"r{k}"] = RECEIVERS[dest]
-            receiver = f"r{k}(agent, ctx)"
-        else:
-            receiver = f"ctx.targets.get({dest!r})"
+        receiver = RECEIVERS.get(dest, f"ctx.targets.get({dest!r})")
         lines += [
             f"    receiver = {receiver}",
             "    if receiver is not None:",
