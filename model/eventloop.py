@@ -35,11 +35,6 @@ INFINITY = float("inf")
 EVENT_IDS = Event._ids
 
 
-def next_event_id() -> int:
-    """A fresh Mesa event creation id, as a new Event would take."""
-    return next(EVENT_IDS)
-
-
 def time_is_observed(model: FormationModel) -> bool:
     """True when someone subscribed to changes of ``model.time`` (``model.observe``)."""
     return model._has_subscribers("time", ObservableSignals.CHANGED)
@@ -53,6 +48,10 @@ class EventLoop:
         self.active = False
         self._tick_time = INFINITY
         self._tick_id = 0
+        from model.model import FormationModel  # (imported by now: it builds this loop)
+
+        # A subclass's own step may subscribe to the clock or change the log level.
+        self._user_step_code = type(model).step is not FormationModel.step
 
     def __enter__(self) -> EventLoop:
         """Take the step tick and the network's delivery event out of Mesa's event list."""
@@ -108,8 +107,7 @@ class EventLoop:
         now = model.time
         observed = time_is_observed(model)
         log_steps = _mesa_logger.isEnabledFor(logging.INFO)
-        own = type(model).step
-        user_code = (own.__module__, own.__qualname__) != ("model.model", "FormationModel.step")
+        user_code = self._user_step_code
         while True:
             while mesa_events and mesa_events[0]._canceled:
                 heappop(mesa_events)
@@ -172,7 +170,7 @@ class EventLoop:
                 if log_steps:
                     _mesa_logger.info(f"Step {model.steps} at time {now}")
                 user_step()
-                if user_code:  # a subclass's step may subscribe to the clock or change the log
+                if user_code:
                     observed = time_is_observed(model)
                     log_steps = _mesa_logger.isEnabledFor(logging.INFO)
                 gen._execution_count += 1
