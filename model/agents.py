@@ -169,15 +169,13 @@ class FormationAgent(ContinuousSpaceAgent):
         """Move by (dx, dy) in the formation frame, in units of d."""
         if dx == 0 and dy == 0:
             return
+        timed = self.model.timed_moves  # (without timed moves there is no motion to start)
+        start = self.shown_offset(self.model.time) if timed else None
         offset = self.offset
-        if not self.model.timed_moves:  # no motion to start: the slot is all there is
-            offset[0] += dx
-            offset[1] += dy
-            return
-        start = self.shown_offset(self.model.time)
         offset[0] += dx
         offset[1] += dy
-        self._start_motion(start)
+        if timed:
+            self._start_motion(start)
 
     def _start_motion(self, start: tuple[float, float]) -> None:
         model = self.model
