@@ -233,7 +233,7 @@ class Failures:
         record, self._open = self._open, None
         end = max(model.network.last_delivery, self._last_notice(record), model._motion_end)
         record["heal_time"] = end - record["time"]
-        record["messages"] = model.network.by_cause[("heal", len(self.heals) - 1)]
+        record["messages"] = model.network.cause_counts.get(("heal", len(self.heals) - 1), 0)
         snap = model.snapshot()
         snap["at_rest"] = True  # quiescent now but for later scripted events
         if model.spatial is not None:  # detours and searches go on below the protocol
