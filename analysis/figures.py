@@ -16,7 +16,7 @@ from matplotlib.animation import FuncAnimation, PillowWriter
 from matplotlib.lines import Line2D
 
 from model import FormationModel
-from model.draw import ROLE_COLOURS, draw_formation, legend_handles, save_figure
+from model.io.draw import ROLE_COLOURS, draw_formation, legend_handles, save_figure
 
 SEED = 3
 

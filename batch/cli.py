@@ -11,7 +11,7 @@ from pathlib import Path
 from batch.runner import run_sweep
 from batch.store import ResultStore
 from batch.sweep import SHIPPED, load_sweep, parse_sweep, resolve_sweep
-from model.cli import OneLineParser
+from model.io.cli import OneLineParser
 
 
 def build_parser() -> OneLineParser:

@@ -10,7 +10,7 @@ from typing import Any
 
 from batch.sweep import RunSpec
 from model import FormationModel, __version__, invariants
-from model.state import NOT_MESSAGES, Signal
+from model.protocol.state import NOT_MESSAGES, Signal
 
 MESSAGE_COLUMNS = {
     sig.value: "msg_" + re.sub(r"[^a-z0-9]+", "_", sig.value.lower()).strip("_")

@@ -26,9 +26,9 @@ if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from model import FormationModel
-from model.messages import Message
-from model.network import Network
-from model.state import Signal
+from model.engine.network import Network
+from model.protocol.messages import Message
+from model.protocol.state import Signal
 
 
 def noop() -> None:

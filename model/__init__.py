@@ -2,9 +2,9 @@
 
 __version__ = "0.1.0"
 
-from model import invariants
-from model.controller import ProtocolError
 from model.model import FormationModel
-from model.state import Formation
+from model.protocol.controller import ProtocolError
+from model.protocol.state import Formation
+from model.world import invariants
 
 __all__ = ["Formation", "FormationModel", "ProtocolError", "__version__", "invariants"]

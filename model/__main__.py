@@ -3,7 +3,7 @@
 import os
 import sys
 
-from model.cli import main
+from model.io.cli import main
 
 try:
     code = main()

@@ -13,16 +13,12 @@ import numpy as np
 from mesa import DataCollector, Model
 from mesa.experimental.continuous_space import ContinuousSpace
 
-from model.agents import FormationAgent
-from model.controller import Controller, ProtocolError
-from model.departure import chain_place
-from model.eventloop import EventLoop
-from model.failures import Failures, Request, check_beacons, check_generated, check_losses
-from model.geometry import right_vector, unit_heading
-from model.messages import Message
-from model.network import LATENCY_MODELS, Network, make_latency_sampler
-from model.reliable import ReliableLinks, check_loss
-from model.scenario import (
+from model.engine.eventloop import EventLoop
+from model.engine.network import LATENCY_MODELS, Network, make_latency_sampler
+from model.engine.reliable import ReliableLinks, check_loss
+from model.engine.waves import WaveEngine, check_engine
+from model.modes.failures import Failures, Request, check_beacons, check_generated, check_losses
+from model.modes.script import (
     ScriptEvent,
     Selector,
     check_number,
@@ -34,10 +30,14 @@ from model.scenario import (
     parse_switch,
     read_scenario,
 )
-from model.shape import slot_errors
-from model.spatial import Spatial, check_spatial
-from model.state import Formation, Role, Signal, Status
-from model.waves import WaveEngine, check_engine
+from model.modes.spatial import Spatial, check_spatial
+from model.protocol.agents import FormationAgent
+from model.protocol.chain import chain_place
+from model.protocol.controller import Controller, ProtocolError
+from model.protocol.messages import Message
+from model.protocol.state import Formation, Role, Signal, Status
+from model.world.geometry import right_vector, unit_heading
+from model.world.shape import slot_errors
 
 SNAPSHOT_SCHEMA = 1
 MET_ROLE = {
@@ -70,7 +70,7 @@ class FormationModel(Model):
         spacing: the distance d between neighbouring slots, > 0.
         heading: the formation's heading, a 2-vector.
         switches: switch orders ``"FORMATION@T"`` given to the leader, e.g. ``["line@200"]``.
-        events: explicit scenario events (see ``model.scenario``) instead of the generated ones.
+        events: explicit scenario events (see ``model.modes.script``) instead of the generated ones.
         sequential: each generated arrival waits until the formation is at rest, then
             ``arrival_interval`` more: joins one at a time, as in the thesis, with no idle time.
         formation_velocity: fv, the formation's speed along its heading (0: it stays put).
@@ -88,7 +88,7 @@ class FormationModel(Model):
         recovery_timeout: the threshold time t of section 3.4: a member still detouring
             after it leaves the chain gracefully and looks for the formation again.
         loss: probability in [0, 0.5) that a transmission is lost (links resend, see
-            ``model.reliable``).
+            ``model.engine.reliable``).
         beacon_timeout: a neighbour silent for this long (> beacon_period; default 2.5 periods)
             is taken for failed.
         failures, leaves: members that fail / leave gracefully, one at a time, once the
@@ -237,7 +237,7 @@ class FormationModel(Model):
                 )
         if trace:
             self.network.trace = []
-        self.event_loop = EventLoop(self)
+        self.event_loop = EventLoop(self, FormationModel.step)
         self._origin = np.zeros(2)
         self._motion_end = 0.0
         self._last_script_time = 0.0

@@ -11,7 +11,7 @@ from typing import Any
 import pytest
 
 from model import FormationModel, invariants
-from model.shape import chain_positions, frame_offsets
+from model.world.shape import chain_positions, frame_offsets
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -37,7 +37,7 @@ def role_pixels(path: Path, role: str) -> int:
     """How many pixels of a picture have the colour of a role."""
     from PIL import Image
 
-    from model.draw import ROLE_COLOURS
+    from model.io.draw import ROLE_COLOURS
 
     code = ROLE_COLOURS[role].lstrip("#")
     want = tuple(int(code[i : i + 2], 16) for i in (0, 2, 4))
@@ -62,7 +62,7 @@ def server():
             "-m",
             "solara",
             "run",
-            "model.app",
+            "model.io.app",
             "--host",
             "127.0.0.1",
             "--port",

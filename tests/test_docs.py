@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from model.ruledoc import with_table
+from model.io.ruledoc import with_table
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "protocol.md"
 

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from batch.execute import METRIC_COLUMNS, run_one
 from batch.sweep import LATER_KEYWORDS, load_sweep, run_key
 from model import FormationModel, invariants
-from model.shape import chain_positions
+from model.world.shape import chain_positions
 
 ROOT = Path(__file__).resolve().parents[1]
 FORMATIONS = ("wedge", "line", "column")

@@ -6,8 +6,8 @@ import pytest
 from conftest import chain, member_at, run_valid, slots
 
 from model import FormationModel
-from model.geometry import ideal_slot
-from model.state import Formation
+from model.protocol.state import Formation
+from model.world.geometry import ideal_slot
 
 # Four arrivals at the leader, one at a time, build two members on each side in line and
 # wedge (each pair of right joins forces a balance, which fills the left side); a fifth join

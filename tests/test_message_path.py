@@ -10,12 +10,12 @@ from mesa import Model
 from mesa.experimental.mesa_signals import ObservableSignals
 
 from model import FormationModel
-from model.actions import ACTIONS, KEEPS_PAYLOAD, Context
-from model.agents import FormationAgent
-from model.controller import guard_holds, select
-from model.messages import Message, Payload
-from model.rules import rows_for
-from model.state import Alignment, Balance, Formation, NeighbourRole, Role, Signal, Status
+from model.protocol.actions import ACTIONS, KEEPS_PAYLOAD, Context
+from model.protocol.agents import FormationAgent
+from model.protocol.controller import guard_holds, select
+from model.protocol.messages import Message, Payload
+from model.protocol.rules import rows_for
+from model.protocol.state import Alignment, Balance, Formation, NeighbourRole, Role, Signal, Status
 
 
 def reference_select(agent: FormationAgent, msg: Message):

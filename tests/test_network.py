@@ -61,8 +61,8 @@ def test_links_are_first_in_first_out():
 def test_a_payload_copy_keeps_every_value_but_the_first_hop_mark():
     from dataclasses import fields
 
-    from model.messages import Payload
-    from model.state import Formation
+    from model.protocol.messages import Payload
+    from model.protocol.state import Formation
 
     original = Payload(
         a=1.5,

@@ -13,9 +13,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from model import FormationModel, invariants
-from model.obstacles import clearance, parse_obstacles, segment_clear
-from model.spatial import Detour, recovery_vector
-from model.state import Status
+from model.modes.spatial import Detour, recovery_vector
+from model.protocol.state import Status
+from model.world.obstacles import clearance, parse_obstacles, segment_clear
 
 ROOT = Path(__file__).resolve().parents[1]
 OBSTACLE = ROOT / "scenarios" / "obstacle.json"
@@ -224,7 +224,7 @@ def test_runs_through_an_obstacle_end_at_rest_and_valid(seed, x, y, r, rect, tim
 def test_obstacles_are_in_the_snapshot_and_drawn(tmp_path):
     from PIL import Image
 
-    from model.draw import OBSTACLE_COLOUR, draw_panels
+    from model.io.draw import OBSTACLE_COLOUR, draw_panels
 
     snap = FormationModel.from_scenario(OBSTACLE, rng=1).run_to_rest()
     assert snap["obstacles"] == [{"circle": [0.5, 14.0, 1.5]}, {"rect": [-6.0, 22.0, -2.5, 24.0]}]
@@ -258,6 +258,6 @@ def test_a_graceful_leave_closes_the_shape_around_the_gap(who):
 
 def model_selector(name: str):
     """A member selector by name."""
-    from model.scenario import parse_selector
+    from model.modes.script import parse_selector
 
     return parse_selector(name, "test")

@@ -9,11 +9,11 @@ import pytest
 from conftest import random_events
 
 from model import FormationModel
-from model.actions import ACTIONS, PREDICATES
-from model.controller import select
-from model.messages import Message
-from model.rules import TABLE
-from model.state import Signal
+from model.protocol.actions import ACTIONS, PREDICATES
+from model.protocol.controller import select
+from model.protocol.messages import Message
+from model.protocol.rules import TABLE
+from model.protocol.state import Signal
 
 THESIS = Path(__file__).resolve().parents[2] / "shared/thesis/self-organization-formation-2008.txt"
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -111,7 +111,7 @@ def test_every_row_fires_on_the_reference_scenarios():
 def test_a_free_agent_that_discovers_a_member_asks_it_for_its_role():
     model = FormationModel(events=[], formation="wedge", rng=0)
     leader = model.leader_agent
-    from model.agents import FormationAgent
+    from model.protocol.agents import FormationAgent
 
     free = FormationAgent(model, leader.position + 3)
     rule = select(free, Message(Signal.DISCOVERED, leader, free, ("join", 0)))
@@ -124,7 +124,7 @@ def test_the_leader_answers_b_a_right_follower_c_a_left_follower_d():
         events=[{"t": 0, "arrive": "leader"}, {"t": 20, "arrive": "leader"}], rng=0
     )
     model.run_to_rest()  # two right joins: a balance makes the old leader a left follower
-    from model.agents import FormationAgent
+    from model.protocol.agents import FormationAgent
 
     asker = FormationAgent(model, model.leader_agent.position + 3)
     answers = {}

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from batch import load_sweep, read_table, run_sweep
 from batch.sweep import SHIPPED, parse_sweep
 from model import FormationModel, invariants
-from model.spatial import MOTION_DT
+from model.modes.spatial import MOTION_DT
 
 ROOT = Path(__file__).resolve().parents[1]
 WEDGE_11 = ROOT / "scenarios" / "spatial-wedge-11.json"

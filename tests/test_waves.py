@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from model import FormationModel, invariants
-from model.shape import chain_positions
+from model.world.shape import chain_positions
 
 POLICIES = ["random", "leader", "left_end", "right_end", "alternate_ends"]
 FORMATIONS = ["wedge", "line", "column"]
@@ -177,7 +177,7 @@ def test_outside_calls_during_an_applied_join_are_refused(call):
 
 
 def test_the_wave_engine_refuses_non_scripted_modes():
-    from model.waves import check_engine
+    from model.engine.waves import check_engine
 
     assert check_engine("waves", "constant", False, False) == "waves"
     with pytest.raises(ValueError, match="engine 'waves' with mode 'spatial'"):

@@ -15,14 +15,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from model.actions import ACTIONS, KEEPS_PAYLOAD, PREDICATES, Context, act_defer
-from model.messages import Message
-from model.rules import TABLE, Rule, rows_for
-from model.state import Signal
+from model.protocol.actions import ACTIONS, KEEPS_PAYLOAD, PREDICATES, Context, act_defer
+from model.protocol.messages import Message
+from model.protocol.rules import TABLE, Rule, rows_for
+from model.protocol.state import Signal
 
 if TYPE_CHECKING:
-    from model.agents import FormationAgent
-    from model.controller import Controller
+    from model.protocol.agents import FormationAgent
+    from model.protocol.controller import Controller
 
 #: Where a named output goes, as an expression of the generated code, for the destinations
 #: that are not ``self``, ``both`` or a target an action names (``ctx.targets``).

@@ -5,10 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from model.state import Formation, Signal
+from model.protocol.state import Formation, Signal
 
 if TYPE_CHECKING:
-    from model.agents import FormationAgent
+    from model.protocol.agents import FormationAgent
 
 #: What a message is accounted to: ("join", k), ("balance", k) or ("switch", k).
 Cause = tuple[str, int]

@@ -4,13 +4,19 @@ from __future__ import annotations
 
 from enum import StrEnum
 
+from model.world.formation import Formation
 
-class Formation(StrEnum):
-    """F: the formation being performed."""
-
-    LINE = "line"
-    WEDGE = "wedge"
-    COLUMN = "column"
+__all__ = [
+    "NOT_MESSAGES",
+    "Alignment",
+    "Balance",
+    "Formation",
+    "NeighbourRole",
+    "PublicRole",
+    "Role",
+    "Signal",
+    "Status",
+]
 
 
 class Role(StrEnum):

@@ -10,12 +10,12 @@ from collections import Counter
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from model.messages import Cause, Message, Payload
-from model.state import Alignment, Balance, Formation, NeighbourRole, Signal
+from model.protocol.messages import Cause, Message, Payload
+from model.protocol.state import Alignment, Balance, Formation, NeighbourRole, Signal
 
 if TYPE_CHECKING:
-    from model.agents import FormationAgent
     from model.model import FormationModel
+    from model.protocol.agents import FormationAgent
 
 LEFT, RIGHT = "left", "right"
 

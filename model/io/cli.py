@@ -9,11 +9,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-from model import invariants
-from model.controller import ProtocolError
 from model.model import FormationModel
-from model.scenario import ARRIVAL_POLICIES, DEPARTURE_TARGETS, FORMATIONS
-from model.state import Formation
+from model.modes.script import ARRIVAL_POLICIES, DEPARTURE_TARGETS, FORMATIONS
+from model.protocol.controller import ProtocolError
+from model.protocol.state import Formation
+from model.world import invariants
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -185,7 +185,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     else:
         print("\n".join(summary_lines(snapshot)))
     if args.png is not None:
-        from model.draw import draw_panels
+        from model.io.draw import draw_panels
 
         title = f"{snapshot['formation']}, N = {len(snapshot['agents'])}, t = {snapshot['time']:g}"
         draw_panels([(title, snapshot)], args.png)
@@ -206,7 +206,7 @@ def run_demo(out: Path, seed: int) -> dict[str, dict[str, Any]]:
     phases["switched to line"] = model.run_to_rest()
     model.order_switch("wedge")
     phases["back to wedge"] = model.run_to_rest()
-    from model.draw import draw_panels
+    from model.io.draw import draw_panels
 
     out.mkdir(parents=True, exist_ok=True)
     draw_panels(
@@ -238,7 +238,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "run":
             return cmd_run(args)
         if args.command == "rules":
-            from model.ruledoc import markdown_table, with_table
+            from model.io.ruledoc import markdown_table, with_table
 
             if args.update is None:
                 print(markdown_table())

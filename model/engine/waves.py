@@ -18,9 +18,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from model.actions import set_counts
-from model.messages import Message
-from model.state import (
+from model.protocol.actions import set_counts
+from model.protocol.messages import Message
+from model.protocol.state import (
     Alignment,
     Balance,
     Formation,
@@ -31,8 +31,8 @@ from model.state import (
 )
 
 if TYPE_CHECKING:
-    from model.agents import FormationAgent
     from model.model import FormationModel
+    from model.protocol.agents import FormationAgent
 
 ENGINES = ("messages", "waves")
 LEFT, RIGHT = "left", "right"

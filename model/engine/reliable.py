@@ -15,12 +15,12 @@ import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from model.state import NOT_MESSAGES
+from model.protocol.state import NOT_MESSAGES
 
 if TYPE_CHECKING:
     from mesa import Model
 
-    from model.messages import Message
+    from model.protocol.messages import Message
 
 #: Losses at or above this make the expected number of tries per exchange unbounded in practice.
 MAX_LOSS = 0.5

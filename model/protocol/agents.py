@@ -9,8 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from mesa.experimental.continuous_space import ContinuousSpaceAgent
 
-from model.geometry import to_world
-from model.state import (
+from model.protocol.state import (
     Alignment,
     Balance,
     Formation,
@@ -19,10 +18,11 @@ from model.state import (
     Role,
     Status,
 )
+from model.world.geometry import to_world
 
 if TYPE_CHECKING:
-    from model.messages import Message
     from model.model import FormationModel
+    from model.protocol.messages import Message
 
 LEFT, RIGHT = "left", "right"
 

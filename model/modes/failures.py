@@ -4,8 +4,8 @@ A failure or leave is requested by a scenario event, by the generated ``failures
 ``leaves`` options or by ``FormationModel.member_departs``; it takes effect at the first moment
 the formation is at rest with at least two members and no other heal open. A failed member stops
 at once; its neighbours notice at the first missed beacon deadline and fire the heal rows
-(``model/rules.py``, x21-x35). A leaving member fires its own row (x20) and tells them. The heal
-is closed, its time and validity recorded, when the formation is at rest again.
+(``model/protocol/rules.py``, x21-x35). A leaving member fires its own row (x20) and tells
+them. The heal is closed, its time and validity recorded, when the formation is at rest again.
 """
 
 from __future__ import annotations
@@ -15,14 +15,14 @@ from collections import deque
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from model import invariants
-from model.messages import Message, Payload
-from model.scenario import DEPARTURE_TARGETS, Selector, check_number
-from model.state import Signal, Status
+from model.modes.script import DEPARTURE_TARGETS, Selector, check_number
+from model.protocol.messages import Message, Payload
+from model.protocol.state import Signal, Status
+from model.world import invariants
 
 if TYPE_CHECKING:
-    from model.agents import FormationAgent
     from model.model import FormationModel
+    from model.protocol.agents import FormationAgent
 
 KINDS = ("fail", "leave")
 

@@ -11,14 +11,14 @@ from typing import TYPE_CHECKING
 
 from mesa.time.events import Event
 
-from model.eventloop import EVENT_IDS
-from model.messages import Message
-from model.state import NOT_MESSAGES, Signal
+from model.engine.eventloop import EVENT_IDS
+from model.protocol.messages import Message
+from model.protocol.state import NOT_MESSAGES, Signal
 
 if TYPE_CHECKING:
     from mesa import Model
 
-    from model.reliable import ReliableLinks
+    from model.engine.reliable import ReliableLinks
 
 LATENCY_MODELS = ("constant", "uniform", "exponential")
 _NAMES = {signal: str(signal) for signal in Signal}
@@ -114,7 +114,7 @@ class Network:
         else:
             link = (id(message.sender), id(message.receiver))
             due = max(now + self._latency(), self._link_clock.get(link, now))
-            if self.reliable is not None:  # message loss and resend (model/reliable.py)
+            if self.reliable is not None:  # message loss and resend (model/engine/reliable.py)
                 due = self.reliable.due(message, now, due)
             self._link_clock[link] = due
         heappush(self._queue, (due, next(self._seq), message))

@@ -2,23 +2,24 @@
 
 Each row reads like the thesis's tables: the input signal, a guard on the state variables
 (``when``) and on the message or bookkeeping (``conds``, ``!`` negates), the actions in the
-vocabulary of Table 3.1 (run in order, see ``model.actions``), the state updates, and the
-output signals with where they go. Labels starting with ``x`` are rows this model adds;
-``docs/protocol.md`` gives the reason for each. The dispatcher (``model.controller``) fires the
-first row whose signal and guard match, so the deferral rows at the top take precedence.
+vocabulary of Table 3.1 (run in order, see ``model.protocol.actions``), the state updates,
+and the output signals with where they go. Labels starting with ``x`` are rows this model adds;
+``docs/protocol.md`` gives the reason for each. The dispatcher (``model.protocol.controller``)
+fires the first row whose signal and guard match, so the deferral rows at the top take
+precedence.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from model.state import Alignment as A
-from model.state import Balance as B
-from model.state import Formation as F
-from model.state import NeighbourRole as RN
-from model.state import Role as R
-from model.state import Signal as S
-from model.state import Status as SF
+from model.protocol.state import Alignment as A
+from model.protocol.state import Balance as B
+from model.protocol.state import Formation as F
+from model.protocol.state import NeighbourRole as RN
+from model.protocol.state import Role as R
+from model.protocol.state import Signal as S
+from model.protocol.state import Status as SF
 
 FOLLOWER_RIGHT = {"SF": SF.IN_FORMATION, "R": R.FOLLOWER, "A": A.RIGHT}
 FOLLOWER_LEFT = {"SF": SF.IN_FORMATION, "R": R.FOLLOWER, "A": A.LEFT}

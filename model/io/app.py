@@ -1,6 +1,6 @@
 """The browser view: watch a formation assemble and switch, in the NetLogo tradition.
 
-Run: ``.venv/bin/solara run model.app --host 127.0.0.1 --port 8765 --no-open``
+Run: ``.venv/bin/solara run model.io.app --host 127.0.0.1 --port 8765 --no-open``
 (or ``./scripts/app``), then open http://127.0.0.1:8765.
 """
 
@@ -14,10 +14,10 @@ from matplotlib.lines import Line2D
 from mesa.visualization import Slider, SolaraViz, make_plot_component
 from mesa.visualization.utils import update_counter
 
-from model.draw import draw_formation, legend_handles
+from model.io.draw import draw_formation, legend_handles
 from model.model import FormationModel
-from model.scenario import ARRIVAL_POLICIES, FORMATIONS
-from model.spatial import MODES
+from model.modes.script import ARRIVAL_POLICIES, FORMATIONS
+from model.modes.spatial import MODES
 
 
 class ViewModel(FormationModel):

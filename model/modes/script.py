@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from model.state import Formation
+from model.protocol.state import Formation
 
 FORMATIONS = tuple(f.value for f in Formation)
 ARRIVAL_POLICIES = ("random", "leader", "left_end", "right_end", "alternate_ends")

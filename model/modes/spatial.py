@@ -15,15 +15,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from mesa.time import Schedule
 
-from model.departure import quiet
-from model.geometry import right_vector, to_world
-from model.obstacles import Obstacle, clearance, nearest, parse_obstacles, segment_clear
-from model.scenario import check_number
-from model.state import Status
+from model.modes.script import check_number
+from model.protocol.chain import quiet
+from model.protocol.state import Status
+from model.world.geometry import right_vector, to_world
+from model.world.obstacles import Obstacle, clearance, nearest, parse_obstacles, segment_clear
 
 if TYPE_CHECKING:
-    from model.agents import FormationAgent
     from model.model import FormationModel
+    from model.protocol.agents import FormationAgent
 
 MODES = ("scripted", "spatial")
 MOTION_DT = 0.25  # the motion tick: free and detouring agents move every dt time units
@@ -166,7 +166,7 @@ class Spatial:
         )
 
     def _spawn(self) -> None:
-        from model.agents import FormationAgent
+        from model.protocol.agents import FormationAgent
 
         model, half = self.model, self.p.workspace / 2.0
         for _ in range(SPAWN_TRIES):

@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from model.state import Formation
+from model.world.formation import Formation
 
 
 def unit_heading(heading: Sequence[float]) -> tuple[float, float]:

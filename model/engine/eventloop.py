@@ -43,15 +43,13 @@ def time_is_observed(model: FormationModel) -> bool:
 class EventLoop:
     """Runs a FormationModel's events in Mesa's order with the network and the tick inline."""
 
-    def __init__(self, model: FormationModel) -> None:
+    def __init__(self, model: FormationModel, base_step: Callable[..., None]) -> None:
         self.model = model
         self.active = False
         self._tick_time = INFINITY
         self._tick_id = 0
-        from model.model import FormationModel  # (imported by now: it builds this loop)
-
         # A subclass's own step may subscribe to the clock or change the log level.
-        self._user_step_code = type(model).step is not FormationModel.step
+        self._user_step_code = type(model).step is not base_step
 
     def __enter__(self) -> EventLoop:
         """Take the step tick and the network's delivery event out of Mesa's event list."""

@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from model.geometry import ideal_slot, right_vector, unit_heading
-from model.state import Formation
+from model.world.formation import Formation
+from model.world.geometry import ideal_slot, right_vector, unit_heading
 
 
 def chain_positions(snapshot: dict[str, Any]) -> dict[int, tuple[str, int]]:

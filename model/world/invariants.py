@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from model.shape import chain_positions, slot_errors
+from model.world.shape import chain_positions, slot_errors
 
 TOLERANCE = 1e-6
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from model.rules import TABLE, Rule
+from model.protocol.rules import TABLE, Rule
 
 
 def _value(v: object) -> str:

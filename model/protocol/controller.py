@@ -5,15 +5,15 @@ from __future__ import annotations
 from collections import Counter, defaultdict
 from typing import TYPE_CHECKING
 
-from model.actions import PREDICATES, Context
-from model.compiled import SELECT_ALL, SELECT_UNBLOCKED, CompiledRule
-from model.messages import Message, Payload
-from model.rules import TABLE, Rule
-from model.state import Signal, Status
+from model.protocol.actions import PREDICATES, Context
+from model.protocol.compiled import SELECT_ALL, SELECT_UNBLOCKED, CompiledRule
+from model.protocol.messages import Message, Payload
+from model.protocol.rules import TABLE, Rule
+from model.protocol.state import Signal, Status
 
 if TYPE_CHECKING:
-    from model.agents import FormationAgent
     from model.model import FormationModel
+    from model.protocol.agents import FormationAgent
 
 INTERNAL_CAUSE = ("internal", -1)
 MAX_INTERNAL_FIRINGS = 32
@@ -52,7 +52,7 @@ def select(agent: FormationAgent, msg: Message) -> Rule | None:
 
 
 def _select(agent: FormationAgent, msg: Message) -> CompiledRule | None:
-    """The first matching row, compiled (``model.compiled``)."""
+    """The first matching row, compiled (``model.protocol.compiled``)."""
     if (
         agent.SF is IN_FORMATION
         and agent.busy_with is None

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from model.state import Alignment, Status
+from model.protocol.state import Alignment, Status
 
 if TYPE_CHECKING:
-    from model.agents import FormationAgent
     from model.model import FormationModel
+    from model.protocol.agents import FormationAgent
 
 
 def chain_place(model: FormationModel, member: FormationAgent) -> tuple[str, int]:

@@ -1,0 +1,1 @@
+"""What users touch: the command line, the browser view, drawings, the rule table as text."""

@@ -1,0 +1,1 @@
+"""The environments a run happens in: the scripted arrivals, spatial search, failures."""
