@@ -62,6 +62,9 @@ def build_parser() -> OneLineParser:
 
     rules = sub.add_parser("rules", help="print the rule table as Markdown")
     rules.add_argument("--update", type=Path, help="rewrite the table inside this Markdown file")
+    rules.add_argument(
+        "--source", metavar="LABEL", help="print the firing code generated for the rows of a label"
+    )
 
     demo = sub.add_parser("demo", help="the thesis's 11-agent wedge, switched to a line and back")
     demo.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
@@ -240,7 +243,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "rules":
             from model.io.ruledoc import markdown_table, with_table
 
-            if args.update is None:
+            if args.source is not None:
+                from model.protocol.compiled import source_of_label
+
+                print(source_of_label(args.source))
+            elif args.update is None:
                 print(markdown_table())
             else:
                 args.update.write_text(with_table(args.update.read_text(encoding="utf-8")))
@@ -249,6 +256,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:
         print(f"{parser.prog} {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        raise  # the reader went away (e.g. `| head`): __main__ ends quietly
     except OSError as exc:
         print(f"{parser.prog} {args.command}: error: cannot write: {exc}", file=sys.stderr)
         return 2

@@ -96,6 +96,30 @@ def _firing_source(rule: Rule, env: dict[str, object]) -> str:
     return "\n".join(lines)
 
 
+def firing_source(rule: Rule) -> str:
+    """The Python source generated for a row's firing (what ``rules --source`` prints)."""
+    return _firing_source(rule, {})
+
+
+def source_of_label(label: str) -> str:
+    """The generated firing code of every row with this label, each headed by its guard."""
+    rows = [rule for rule in TABLE if rule.label == label]
+    if not rows:
+        known = ", ".join(dict.fromkeys(rule.label for rule in TABLE))
+        raise ValueError(f"rule label {label!r}: expected one of {known}")
+    blocks = []
+    for rule in rows:
+        signals = ", ".join(sorted(str(s) for s in rule.signals))
+        guard = [f"{k}={v}" for k, v in rule.when.items()] + list(rule.conds)
+        blocks.append(
+            f"# row {rule.label} ({rule.source}): on {signals}"
+            + (f" when {' '.join(guard)}" if guard else "")
+            + "\n"
+            + firing_source(rule)
+        )
+    return "\n\n".join(blocks)
+
+
 def compile_firing(rule: Rule) -> Firing:
     """The row's firing function, generated from the row's data."""
     env: dict[str, object] = {"Context": Context, "Message": Message}
