@@ -119,7 +119,7 @@ BALANCE = [
     ),
     new_code_cell(
         "from model import FormationModel\n"
-        "from model.draw import draw_formation, legend_handles\n\n"
+        "from model.io.draw import draw_formation, legend_handles\n\n"
         "events = [{'t': 30.0 * k, 'arrive': 'leader'} for k in range(4)]\n"
         "model = FormationModel(events=events, formation='wedge', rng=0)\n"
         "snapshots = []\n"
