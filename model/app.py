@@ -1,141 +1,131 @@
 """The browser view: watch a formation assemble and switch, in the NetLogo tradition.
 
-Run: ``.venv/bin/solara run model.app --host 127.0.0.1 --port 8765 --no-open``
-(or ``./scripts/app``), then open http://127.0.0.1:8765.
+Run: ``./scripts/app``, then open http://127.0.0.1:8765. Each browser session has its own
+model. Reset builds a new one from the sliders and menus; go runs it until it is at rest,
+step advances one time unit, go until at rest runs it there as fast as it can; adding an
+agent or ordering a switch resumes a run that was at rest.
 """
 
 from __future__ import annotations
 
+import threading
+import traceback
 from typing import Any
 
 import solara
-from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
-from mesa.visualization import Slider, SolaraViz, make_plot_component
-from mesa.visualization.utils import update_counter
 
-from model.draw import draw_formation, legend_handles
-from model.model import FormationModel
-from model.scenario import ARRIVAL_POLICIES, FORMATIONS
-from model.spatial import MODES
+from model.app_controls import (
+    SPEED,
+    FormationButtons,
+    ParameterInputs,
+    RunControls,
+    default_params,
+)
+from model.app_monitors import Monitors
+from model.app_plots import FormationPicture, LivePlot
+from model.app_session import ViewModel, ViewSession
 
+__all__ = ["Page", "ViewModel"]
 
-class ViewModel(FormationModel):
-    """FormationModel for the view: in spatial mode the arrival controls do not apply."""
-
-    def __init__(self, mode: str = "scripted", arrival: str = "random", **kwargs: Any) -> None:
-        if mode == "spatial":
-            kwargs.pop("arrival_interval", None)
-        super().__init__(mode=mode, arrival=None if mode == "spatial" else arrival, **kwargs)
-
-
-def messages_in_flight(model: FormationModel) -> list[tuple[float, float]]:
-    """Where each message in flight is now, on the straight line from sender to receiver."""
-    points = []
-    for msg, due in model.network.in_flight():
-        if msg.sender is None or msg.sender.offset is None or msg.receiver.offset is None:
-            continue
-        span = due - msg.sent_at
-        frac = 1.0 if span <= 0 else min(1.0, max(0.0, (model.time - msg.sent_at) / span))
-        (sx, sy), (rx, ry) = msg.sender.position, msg.receiver.position
-        points.append((sx + frac * (rx - sx), sy + frac * (ry - sy)))
-    return points
+TITLE = "Self-organizing formation"
+FRAME_INTERVAL = 0.1  # seconds between frames while it goes
+REST_PAUSE = 0.02  # seconds between frames while it goes until at rest
+REST_BUDGET = 0.5  # seconds of stepping per frame while it goes until at rest
+DRAW_TIMEOUT = 30.0
 
 
-def FormationView(model: FormationModel):
-    """The formation now: roles, links, heading, and messages in flight."""
-    update_counter.get()
-    snapshot = model.snapshot()
-    fig = Figure(figsize=(6.4, 6.0))
-    ax = fig.subplots()
-    draw_formation(ax, snapshot)
-    d = snapshot["spacing"]
-    dots = messages_in_flight(model)
-    if dots:
-        ax.scatter(
-            [x / d for x, _ in dots],
-            [y / d for _, y in dots],
-            s=14,
-            c="#CC3311",
-            marker="s",
-            zorder=5,
-            label="message in flight",
-        )
-    members = sum(a["role"] != "free" for a in snapshot["agents"])
-    ax.set_title(
-        f"t = {snapshot['time']:g}   {snapshot['formation']} of {members}   "
-        f"{'at rest' if snapshot['at_rest'] else 'running'}",
-        fontsize=10,
-    )
-    handles = legend_handles()
-    if dots:
-        handles.append(Line2D([], [], marker="s", ls="", color="#CC3311", label="message"))
-    ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.85)
-    solara.FigureMatplotlib(fig, format="png")
+@solara.component
+def Page() -> Any:
+    """The page of one browser session."""
+    session = solara.use_memo(lambda: ViewSession(default_params()), [])
+    params = solara.use_reactive(default_params())
+    frame = solara.use_reactive(0)
+    playing = solara.use_reactive(None)  # None, "go" (a frame at a time) or "rest" (fast)
+    speed = solara.use_reactive(SPEED.value)
+    note = solara.use_reactive(None)
+    error = solara.use_reactive(None)
 
+    def redraw() -> int:
+        shown = next(session.frames)
+        frame.set(shown)
+        return shown
 
-def Controls(model: FormationModel):
-    """Buttons: bring an agent in, switch the formation while it runs."""
-    update_counter.get()
-    message = solara.use_reactive("")
+    def runner(cancel: threading.Event) -> None:
+        # The next frame is stepped only once the page has drawn this one: a thread that
+        # changes state faster than the page draws keeps the page from ever being sent.
+        mode, generation = playing.value, session.generation
+        if mode is None:
+            return
+        steps = speed.value if mode == "go" else None
+        try:
+            while not cancel.is_set():
+                running = session.advance(generation, steps, REST_BUDGET)
+                session.wait_drawn(redraw(), DRAW_TIMEOUT)
+                if not running:
+                    break
+                cancel.wait(FRAME_INTERVAL if mode == "go" else REST_PAUSE)
+        except Exception as exc:  # a model defect: say so on the page and in the server log
+            traceback.print_exc()
+            error.set(f"the run stopped: {type(exc).__name__}: {exc}")
+        if not cancel.is_set():
+            playing.set(None)
+
+    solara.use_thread(runner, dependencies=[playing.value], intrusive_cancel=False)
+    solara.use_effect(lambda: session.mark_drawn(frame.value), [frame.value])
+
+    def reset() -> None:
+        playing.set(None)
+        try:
+            session.reset(params.value)
+        except ValueError as exc:
+            error.set(f"cannot reset: {exc}")
+            return
+        error.set(None)
+        note.set(None)
+        redraw()
+
+    def step() -> None:
+        session.step()
+        redraw()
+
+    def resume(was_at_rest: bool) -> None:
+        redraw()
+        if was_at_rest and playing.value is None:
+            playing.set("go")
 
     def add_agent() -> None:
-        model.arrive_now("random")
-        update_counter.set(update_counter.value + 1)
+        try:
+            was_at_rest = session.add_agent()
+        except ValueError as exc:
+            note.set(str(exc))
+            return
+        note.set(None)
+        resume(was_at_rest)
 
     def switch(target: str) -> None:
         try:
-            model.order_switch(target)
-            message.set(f"ordered: {target}")
+            was_at_rest = session.switch(target)
         except ValueError as exc:
-            message.set(str(exc))
-        update_counter.set(update_counter.value + 1)
+            note.set(str(exc))
+            return
+        note.set(f"ordered: {target}")
+        resume(was_at_rest)
 
-    with solara.Card("Formation"):
-        solara.Button("add agent", on_click=add_agent)
-        solara.Text("switch to:")
-        with solara.Row():
-            for target in FORMATIONS:
-                solara.Button(target, on_click=lambda t=target: switch(t))
-        solara.Markdown(f"leader's formation: **{model.leader_agent.F}**")
-        if message.value:
-            solara.Markdown(message.value)
-
-
-model_params = {
-    "n_agents": Slider("agents N", 11, 1, 60, 1),
-    "formation": {
-        "type": "Select",
-        "value": "wedge",
-        "values": list(FORMATIONS),
-        "label": "formation",
-    },
-    "arrival": {
-        "type": "Select",
-        "value": "random",
-        "values": list(ARRIVAL_POLICIES),
-        "label": "arrival policy",
-    },
-    "arrival_interval": Slider("arrival interval", 20.0, 0.0, 60.0, 1.0),
-    "mode": {
-        "type": "Select",
-        "value": "scripted",
-        "values": list(MODES),
-        "label": "mode (spatial: agents search the workspace)",
-    },
-    "formation_velocity": Slider("formation velocity", 0.0, 0.0, 0.5, 0.05),
-    "latency": Slider("latency", 1.0, 0.2, 5.0, 0.1),
-    "rng": Slider("seed", 0, 0, 99, 1),
-}
-
-plots = make_plot_component(
-    ["messages_total", "balance_maneuvers", "leader_reassignments"]
-)  # (component, page)
-
-page = SolaraViz(
-    ViewModel(n_agents=11, rng=0),
-    components=[(FormationView, 0), (Controls, 0), plots],
-    model_params=model_params,
-    name="Self-organizing formation",
-)
-page  # noqa: B018 - Solara shows the last expression
+    running = session.read(lambda m: m.running)
+    solara.Title(TITLE)
+    with solara.AppBar():
+        solara.AppBarTitle(TITLE)
+    with solara.Sidebar():
+        with solara.Card("Run"):
+            RunControls(running, playing.value, reset, playing.set, step, speed)
+        with solara.Card("Formation"):
+            FormationButtons(add_agent, switch, note.value)
+        with solara.Card("Model parameters", subtitle="they take effect at Reset"):
+            ParameterInputs(params)
+    with solara.Column():
+        if error.value:
+            solara.Error(error.value)
+        Monitors(session, frame.value)
+        with solara.Row(style={"flex-wrap": "wrap"}):
+            FormationPicture(session, frame.value)
+            LivePlot(session, frame.value)

@@ -1,17 +1,36 @@
-"""The browser view, in a real headless Chromium: agents are drawn, Step and switch change it."""
+"""The browser view, started as the README says and driven in a real headless Chromium.
+
+(Below the browser test: the view's model under Mesa's own SolaraViz reset, the markers'
+size at large N, and the live plot's time axis.)
+
+A user sets N and the formation, presses Reset, steps, goes until at rest, adds an agent and
+watches it join, orders a switch, and reads the monitors. The test does the same, reads what
+the page shows, and fails on any browser console error, any request to another host, and any
+traceback in the page or in the server's log. Screenshots are kept in ``test-output/``.
+"""
 
 from __future__ import annotations
 
+import base64
+import io
 import os
+import re
 import shutil
 import socket
 import subprocess
-import sys
 import time
 import urllib.request
 from pathlib import Path
+from urllib.parse import urlsplit
 
+import numpy as np
 import pytest
+from mesa.experimental.scenarios import Scenario
+from scipy import ndimage
+
+from model.app_plots import MARKER_MAX, MARKER_MIN, formation_figure, plot_figure
+from model.app_session import ViewModel
+from model.draw import ROLE_COLOURS
 
 ROOT = Path(__file__).resolve().parents[1]
 OUTPUT = ROOT / "test-output"
@@ -26,25 +45,32 @@ FLAGS = [
     "--disable-component-update",
     "--disable-sync",
 ]
+SERVER_TROUBLE = re.compile(r"Traceback|Exception|Error|Could not load URL")
 
-pytestmark = pytest.mark.skipif(
+needs_chromium = pytest.mark.skipif(
     not os.path.exists(CHROMIUM),
     reason="Debian's chromium is not installed (scripts/test installs it when run as root)",
 )
 
 
-def role_pixels(path: Path, role: str) -> int:
-    """How many pixels of a picture have the colour of a role."""
+def colour_mask(png: bytes, role: str) -> np.ndarray:
+    """Which pixels of a picture have a role's colour."""
     from PIL import Image
 
-    from model.draw import ROLE_COLOURS
-
     code = ROLE_COLOURS[role].lstrip("#")
-    want = tuple(int(code[i : i + 2], 16) for i in (0, 2, 4))
-    with Image.open(path) as image:
-        rgb = image.convert("RGB")
-        pixels = [rgb.getpixel((x, y)) for x in range(rgb.width) for y in range(rgb.height)]
-    return sum(1 for p in pixels if all(abs(a - b) < 12 for a, b in zip(p, want, strict=True)))
+    want = np.array([int(code[i : i + 2], 16) for i in (0, 2, 4)])
+    with Image.open(io.BytesIO(png)) as image:
+        rgb = np.asarray(image.convert("RGB"), dtype=int)
+    return (np.abs(rgb - want) < 12).all(axis=2)
+
+
+def discs(png: bytes, role: str) -> int:
+    """How many filled markers of a role's colour a picture shows."""
+    # anti-aliased text and edges are thinner than a marker: an opening removes them
+    mask = ndimage.binary_opening(colour_mask(png, role), structure=np.ones((3, 3)))
+    labels, _ = ndimage.label(mask)
+    sizes = np.bincount(labels.ravel())[1:]
+    return int((sizes >= 6).sum())
 
 
 def free_port() -> int:
@@ -55,25 +81,22 @@ def free_port() -> int:
 
 @pytest.fixture(scope="module")
 def server():
+    """``./scripts/app`` on a free port, with no way out to the network; its log kept."""
+    OUTPUT.mkdir(exist_ok=True)
     port = free_port()
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "solara",
-            "run",
-            "model.app",
-            "--host",
-            "127.0.0.1",
-            "--port",
-            str(port),
-            "--no-open",
-            "--production",
-        ],
-        cwd=ROOT,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
+    log_path = OUTPUT / "app-server.log"
+    # Any fetch the server tries (Solara's CDN proxy, telemetry) fails at once and is logged.
+    env = {
+        **os.environ,
+        "PORT": str(port),
+        "HTTP_PROXY": "http://127.0.0.1:9",
+        "HTTPS_PROXY": "http://127.0.0.1:9",
+        "NO_PROXY": "",
+    }
+    with open(log_path, "wb") as log:
+        proc = subprocess.Popen(
+            [str(ROOT / "scripts" / "app")], cwd=ROOT, env=env, stdout=log, stderr=log
+        )
     url = f"http://127.0.0.1:{port}/"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
@@ -85,39 +108,228 @@ def server():
     else:
         proc.kill()
         pytest.fail("the app did not start within 120 s")
-    yield url
+    yield url, log_path
     proc.terminate()
     proc.wait(timeout=30)
 
 
-def test_the_page_draws_the_formation_and_reacts_to_step_and_switch(server):
-    from playwright.sync_api import sync_playwright
+class Watched:
+    """A browser page with every request, console error and failed response recorded."""
 
-    OUTPUT.mkdir(exist_ok=True)
+    def __init__(self, browser, url: str) -> None:
+        self.page = browser.new_page(viewport={"width": 1400, "height": 1000})
+        self.requests: list[str] = []
+        self.errors: list[str] = []
+        self.page.on("request", lambda r: self.requests.append(r.url))
+        self.page.on(
+            "console", lambda m: m.type == "error" and self.errors.append(f"console: {m.text}")
+        )
+        self.page.on("pageerror", lambda e: self.errors.append(f"page error: {e}"))
+        self.page.on(
+            "response",
+            lambda r: r.status >= 400 and self.errors.append(f"HTTP {r.status}: {r.url}"),
+        )
+        self.page.goto(url)
+        self.monitor("time").wait_for(timeout=90_000)
+
+    def monitor(self, key: str):
+        return self.page.locator(f'[data-monitor="{key}"] .monitor-value')
+
+    def read(self, key: str) -> str:
+        return self.monitor(key).inner_text().strip()
+
+    def slider(self, label: str):
+        return self.page.locator(".v-input__slider", has_text=label).locator('[role="slider"]')
+
+    def set_slider(self, label: str, presses: int) -> None:
+        """Move a slider with the arrow keys, as a user can."""
+        knob = self.slider(label)
+        knob.focus()
+        for _ in range(presses):
+            knob.press("ArrowRight")
+
+    def choose(self, label: str, option: str) -> None:
+        self.page.locator(".v-select", has_text=label).first.click()
+        self.page.get_by_role("option", name=option, exact=True).click()
+
+    def press(self, name: str) -> None:
+        self.page.get_by_role("button", name=name, exact=True).click()
+
+    def picture(self) -> bytes:
+        """The formation picture exactly as the page holds it."""
+        data = self.page.locator(".formation-picture img").first.evaluate(
+            """async img => {
+                const bytes = new Uint8Array(await (await fetch(img.src)).arrayBuffer());
+                let text = "";
+                for (const b of bytes) text += String.fromCharCode(b);
+                return btoa(text);
+            }"""
+        )
+        return base64.b64decode(data)
+
+    def coloured(self) -> tuple[int, int]:
+        """How many followers (blue or orange) and how many free agents (grey) are drawn."""
+        png = self.picture()
+        return discs(png, "right_follower") + discs(png, "left_follower"), discs(png, "free")
+
+    def shot(self, name: str) -> None:
+        self.page.screenshot(path=str(OUTPUT / name), full_page=True)
+
+    def foreign_requests(self, url: str) -> list[str]:
+        own = urlsplit(url).netloc
+        return [
+            r
+            for r in self.requests
+            if urlsplit(r).scheme in ("http", "https", "ws", "wss") and urlsplit(r).netloc != own
+        ]
+
+
+@needs_chromium
+def test_a_user_resets_runs_adds_an_agent_and_switches(server):
+    from playwright.sync_api import expect, sync_playwright
+
+    url, log_path = server
     with sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
-        page = browser.new_page(viewport={"width": 1400, "height": 1000})
-        page.goto(server)
-        page.get_by_text("leader's formation:").wait_for(timeout=90_000)
-        page.wait_for_function("document.images.length >= 2", timeout=60_000)
-        picture = page.evaluate("document.images[0].src")
-        assert "Loading" not in page.inner_text("body")
-        page.screenshot(path=str(OUTPUT / "app.png"), full_page=True)
+        a = Watched(browser, url)
+        body = a.page.inner_text("body")
+        assert "Page 0" not in body and "PAGE 0" not in body
+        expect(a.page.get_by_text("agents N: 11")).to_be_visible()  # values shown undragged
+
+        # N = 30, line, Reset
+        a.set_slider("agents N", 19)
+        expect(a.page.get_by_text("agents N: 30")).to_be_visible()
+        a.choose("formation", "line")
+        a.press("Reset")
+        expect(a.monitor("formation")).to_have_text("line")
+        expect(a.monitor("time")).to_have_text("0")
+        assert a.read("state") == "running"
+        a.shot("app-after-reset-n30.png")
         for _ in range(3):
-            page.get_by_role("button", name="Step").click()
-        page.get_by_text("Time: 3.0").wait_for(timeout=30_000)
-        page.wait_for_function(
-            "before => document.images[0].src !== before", arg=picture, timeout=30_000
-        )
-        page.get_by_role("button", name="add agent").click()
-        page.get_by_role("button", name="line", exact=True).click()
-        page.get_by_text("ordered: line").wait_for(timeout=30_000)
-        for _ in range(25):
-            page.get_by_role("button", name="Step").click()
-        page.get_by_text("leader's formation: line").wait_for(timeout=60_000)
-        shot = OUTPUT / "formation.png"
-        page.locator("img").first.screenshot(path=str(shot))
-        # right-follower blue is used for nothing but agents in the picture
-        assert role_pixels(shot, "right_follower") > 20, "the followers are drawn"
-        page.screenshot(path=str(OUTPUT / "app-after-switch.png"), full_page=True)
+            a.press("step")
+        expect(a.monitor("time")).to_have_text("3", timeout=30_000)
+
+        # another browser session has a model of its own
+        b = Watched(browser, url)
+        assert b.read("time") == "0"
+        expect(b.page.get_by_text("agents N: 11")).to_be_visible()
+        b.press("step")
+        expect(b.monitor("time")).to_have_text("1", timeout=30_000)
+        assert a.read("time") == "3"
+        b.page.close()
+
+        # go until at rest: 30 members in a line
+        a.press("go until at rest")
+        expect(a.monitor("state")).to_have_text("at rest", timeout=60_000)
+        assert a.read("members") == "30"
+        assert a.read("formation") == "line"
+        assert int(a.read("messages")) > 0
+        assert int(a.read("balance_maneuvers")) == int(a.read("leader_reassignments")) > 0
+        assert float(a.read("time")) > 3
+        assert a.coloured() == (29, 0), "29 followers drawn in colour, no free agent"
+        a.shot("app-at-rest.png")
+
+        # an agent added at rest: the run resumes by itself and the agent joins
+        a.set_slider("speed", 9)
+        expect(a.page.get_by_text("speed (time units per frame): 10")).to_be_visible()
+        a.press("add agent")
+        expect(a.monitor("state")).to_have_text("running", timeout=30_000)
+        expect(a.monitor("state")).to_have_text("at rest", timeout=60_000)
+        assert a.read("members") == "31"
+        assert a.coloured() == (30, 0), "the newcomer is drawn as a follower, not grey"
+        a.shot("app-after-join.png")
+
+        # a switch ordered at rest: the run resumes and the line becomes a wedge
+        a.press("wedge")
+        expect(a.page.get_by_text("ordered: wedge")).to_be_visible()
+        expect(a.monitor("formation")).to_have_text("wedge", timeout=60_000)
+        expect(a.monitor("state")).to_have_text("at rest", timeout=60_000)
+        assert a.read("members") == "31"
+        assert a.coloured() == (30, 0)
+        a.shot("app-after-switch.png")
+
+        body = a.page.inner_text("body")
+        foreign = a.foreign_requests(url) + b.foreign_requests(url)
+        errors = a.errors + b.errors
         browser.close()
+    assert "Traceback" not in body
+    assert foreign == [], f"requests to other hosts: {foreign}"
+    assert errors == [], f"browser errors: {errors}"
+    trouble = [line for line in log_path.read_text().splitlines() if SERVER_TROUBLE.search(line)]
+    assert trouble == [], f"the server's log ({log_path}): {trouble}"
+
+
+def at_rest(**params) -> ViewModel:
+    model = ViewModel(**params)
+    model.run_to_rest()
+    return model
+
+
+def test_mesa_solaraviz_reset_builds_the_view_model_from_its_sliders():
+    """Mesa's own reset passes scenario=Scenario(rng=seed): the view's model takes it."""
+    import ipyvuetify as v
+    import solara
+    from mesa.visualization import Slider, SolaraViz
+
+    seen = []
+
+    def Recorder(model):
+        seen.append(model)
+        return solara.Text(f"N = {model.n_arrivals + 1}")
+
+    page = SolaraViz(
+        ViewModel(n_agents=11, rng=0),
+        components=[(Recorder, 0)],
+        model_params={
+            "n_agents": Slider("agents N", 11, 1, 60, 1),
+            "rng": Slider("seed", 0, 0, 99, 1),
+        },
+    )
+    _, rc = solara.render(solara.AppLayout(children=[page]), handle_error=False)
+    rc.find(v.Slider, label="agents N").widget.v_model = 30
+    rc.find(v.Slider, label="seed").widget.v_model = 7
+    rc.find(v.Btn, children=["Reset"]).widget.click()
+    model = seen[-1]
+    assert isinstance(model, ViewModel)
+    assert (model.n_arrivals + 1, model.scenario.rng) == (30, 7)
+    with pytest.raises(ValueError, match="give one seed"):
+        ViewModel(rng=1, scenario=Scenario(rng=2))
+
+
+def follower_pixels(fig) -> tuple[int, int]:
+    """How many pixels of the picture show the right and the left followers' colours."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png")
+    png = buffer.getvalue()
+    return tuple(int(colour_mask(png, role).sum()) for role in ("right_follower", "left_follower"))
+
+
+def test_markers_scale_with_n_so_that_n_200_stays_readable():
+    for n, overlap in ((3, False), (30, False), (200, True)):
+        fig = formation_figure(at_rest(n_agents=n, arrival_interval=0, rng=0))
+        ax = fig.axes[0]
+        (x0, _), (x1, _) = ax.transData.transform([(0.0, 0.0), (1.0, 0.0)])
+        spacing = abs(x1 - x0)  # pixels
+        area = ax.collections[0].get_sizes()[0]  # points squared
+        diameter = area**0.5 * fig.dpi / 72.0
+        if n == 3:
+            assert area == MARKER_MAX, "few agents: draw.py's full size"
+        assert bool(diameter >= spacing) == overlap
+        if overlap:  # the floor: an edgeless band of each role's colour
+            assert area == MARKER_MIN
+            assert all(lw == 0 for c in ax.collections for lw in c.get_linewidths())
+    right, left = follower_pixels(fig)
+    assert right > 300 and left > 300, "at N = 200 both arms show their colours"
+
+
+def test_the_live_plot_runs_on_model_time():
+    model = at_rest(n_agents=5, rng=0)
+    rows = model.datacollector.get_model_vars_dataframe()
+    assert list(rows["time"]) == sorted(rows["time"]) and rows["time"].iloc[-1] == model.time
+    assert set(np.arange(1.0, model.time + 1)) <= set(rows["time"]), "a row every time unit"
+    fig = plot_figure(model)
+    for ax in fig.axes:
+        for line in ax.lines:
+            assert list(line.get_xdata()) == list(rows["time"])
+    assert fig.axes[1].get_xlabel() == "model time"
+    assert fig.axes[0].lines[0].get_ydata()[-1] == model.network.total
