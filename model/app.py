@@ -59,16 +59,16 @@ def Page() -> Any:
         steps = speed.value if mode == "go" else None
         try:
             while not cancel.is_set():
-                running = session.advance(generation, steps, REST_BUDGET)
-                session.wait_drawn(redraw(), DRAW_TIMEOUT)
-                if not running:
+                if not session.advance(generation, steps, REST_BUDGET):
                     break
+                session.wait_drawn(redraw(), DRAW_TIMEOUT)
                 cancel.wait(FRAME_INTERVAL if mode == "go" else REST_PAUSE)
         except Exception as exc:  # a model defect: say so on the page and in the server log
             traceback.print_exc()
             error.set(f"the run stopped: {type(exc).__name__}: {exc}")
-        if not cancel.is_set():
+        if not cancel.is_set():  # it stopped by itself: the buttons first, then the last frame
             playing.set(None)
+        redraw()
 
     solara.use_thread(runner, dependencies=[playing.value], intrusive_cancel=False)
     solara.use_effect(lambda: session.mark_drawn(frame.value), [frame.value])
@@ -128,4 +128,4 @@ def Page() -> Any:
         Monitors(session, frame.value)
         with solara.Row(style={"flex-wrap": "wrap"}):
             FormationPicture(session, frame.value)
-            LivePlot(session, frame.value)
+            LivePlot(session, frame.value, live=playing.value is not None)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import solara
@@ -14,6 +15,7 @@ from model.draw import ROLE_COLOURS, ROLE_LABELS, draw_formation
 MESSAGE_COLOUR = "#CC3311"
 MARKER_MAX = 110.0  # draw.py's marker area (points squared), used while agents are few
 MARKER_MIN = 9.0  # the floor: at large N markers overlap into a band of their colour
+PLOT_INTERVAL = 1.0  # seconds: the live plot is the slowest part of a frame
 MARKER_FRACTION = 0.7  # a marker's diameter, as a fraction of the spacing d on screen
 
 
@@ -134,9 +136,18 @@ def FormationPicture(session: ViewSession, frame: int) -> Any:
 
 
 @solara.component
-def LivePlot(session: ViewSession, frame: int) -> Any:
-    """The live plot of this session, redrawn at each frame."""
+def LivePlot(session: ViewSession, frame: int, live: bool) -> Any:
+    """The live plot of this session: while it runs, redrawn at most once per PLOT_INTERVAL."""
     model = session.read(lambda m: m)
-    fig = solara.use_memo(lambda: session.read(plot_figure), [frame, model])
+    last = solara.use_ref(None)  # (model, wall time, frame, figure) of the last drawing
+    now = time.monotonic()
+    drawn = last.current
+    if (
+        drawn is None
+        or drawn[0] is not model
+        or not live
+        or (drawn[2] != frame and now - drawn[1] >= PLOT_INTERVAL)
+    ):
+        drawn = last.current = (model, now, frame, session.read(plot_figure))
     with solara.Card("Over model time", classes=["live-plot"]):
-        solara.FigureMatplotlib(fig, dependencies=[frame, model], format="png")
+        solara.FigureMatplotlib(drawn[3], dependencies=[drawn[2], model], format="png")

@@ -227,6 +227,8 @@ def test_a_user_resets_runs_adds_an_agent_and_switches(server):
         assert int(a.read("balance_maneuvers")) == int(a.read("leader_reassignments")) > 0
         assert float(a.read("time")) > 3
         assert a.coloured() == (29, 0), "29 followers drawn in colour, no free agent"
+        for name in ("▶ go", "step", "go until at rest"):  # nothing to run, until ...
+            expect(a.page.get_by_role("button", name=name, exact=True)).to_be_disabled()
         a.shot("app-at-rest.png")
 
         # an agent added at rest: the run resumes by itself and the agent joins
