@@ -56,9 +56,9 @@ def Page() -> Any:
         mode, generation = playing.value, session.generation
         if mode is None:
             return
-        steps = speed.value if mode == "go" else None
         try:
             while not cancel.is_set():
+                steps = speed.value if mode == "go" else None  # the speed slider acts at once
                 if not session.advance(generation, steps, REST_BUDGET):
                     break
                 session.wait_drawn(redraw(), DRAW_TIMEOUT)
