@@ -32,7 +32,6 @@ SCENARIO_KEYS = (
     "mode",
     "n_agents",
     "searching_velocity",
-    "beacon_period",
     "beacon_range",
     "workspace",
     "contact_range",
