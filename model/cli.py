@@ -113,6 +113,12 @@ def model_from_args(args: argparse.Namespace) -> FormationModel:
     return FormationModel(rng=args.seed, **overrides)
 
 
+def rest_time(snapshot: dict[str, Any]) -> float:
+    """When the run came to rest (its last delivery, event or move), else the time it stopped."""
+    rest = snapshot["metrics"]["time_to_rest"]
+    return snapshot["time"] if rest is None else rest
+
+
 def summary_lines(snapshot: dict[str, Any]) -> list[str]:
     """A human summary of a snapshot."""
     m = snapshot["metrics"]
@@ -124,8 +130,7 @@ def summary_lines(snapshot: dict[str, Any]) -> list[str]:
     heal = m["heal_time"]
     return [
         f"formation   {snapshot['formation']} of {len(members)} agents, leader {leader}, "
-        f"{'at rest' if snapshot['at_rest'] else 'NOT at rest'} at "
-        f"t={snapshot['time'] if m['time_to_rest'] is None else m['time_to_rest']:g}",
+        f"{'at rest' if snapshot['at_rest'] else 'NOT at rest'} at t={rest_time(snapshot):g}",
         f"joins       {m['joins']} ({m['joins_left']} left, {m['joins_right']} right)",
         f"balances    {m['balance_maneuvers']} maneuvers, "
         f"{m['leader_reassignments']} leader reassignments, {m['switches']} switches",
@@ -210,7 +215,7 @@ def run_demo(out: Path, seed: int) -> dict[str, dict[str, Any]]:
 
     out.mkdir(parents=True, exist_ok=True)
     draw_panels(
-        [(f"{name} (t = {snap['time']:g})", snap) for name, snap in phases.items()],
+        [(f"{name} (at rest at t = {rest_time(snap):g})", snap) for name, snap in phases.items()],
         out / "demo.png",
         suptitle=f"11 agents arriving at random members every 20 time units (seed {seed})",
     )
