@@ -5,6 +5,7 @@ one line on stderr, no traceback, and writes nothing."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -142,3 +143,34 @@ def test_spatial_flags_reach_the_model():
     assert snap["mode"] == "spatial" and invariants.violations(snap) == []
     bad = run_cli("run", "--engine", "waves", "--loss", "0.1")
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "engine 'waves'" in bad.stderr
+
+
+def test_an_unknown_scenario_key_lists_each_allowed_key_once(tmp_path):
+    scenario = tmp_path / "bad.json"
+    scenario.write_text(json.dumps({**EXAMPLE_SCENARIO, "beacon_perod": 2.0}), encoding="utf-8")
+    result = run_cli("run", "--scenario", scenario)
+    assert result.returncode == 2 and "'beacon_perod'" in result.stderr, result.stderr
+    allowed = result.stderr.strip().split("allowed: ")[1].split(", ")
+    assert len(allowed) == len(set(allowed)), f"a key named twice: {allowed}"
+    assert {"beacon_period", "events", "obstacles"} <= set(allowed)
+
+
+def test_the_demo_prints_the_times_its_figure_shows(tmp_path, monkeypatch, capsys):
+    from matplotlib.figure import Figure
+    from matplotlib.text import Text
+
+    from model.cli import main
+
+    drawn: list[str] = []
+    save = Figure.savefig
+
+    def read_then_save(fig, *args, **kwargs):
+        drawn.extend(t.get_text() for t in fig.findobj(Text))
+        return save(fig, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", read_then_save)
+    assert main(["demo", "--out", str(tmp_path / "demo")]) == 0
+    printed = re.findall(r"at rest at t=(\S+)", capsys.readouterr().out)
+    shown = [m for text in drawn for m in re.findall(r"\bt = ([\d.]+)\)", text)]
+    assert len(printed) == 3 and printed[0] == "212", printed
+    assert shown == printed, f"console {printed}, figure {shown}"
