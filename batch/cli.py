@@ -10,7 +10,7 @@ from pathlib import Path
 
 from batch.runner import run_sweep
 from batch.store import ResultStore
-from batch.sweep import SHIPPED, load_sweep, parse_sweep, resolve_sweep
+from batch.sweep import SHIPPED, load_sweep, parse_sweep, resolve_sweep, shipped_names
 from model.cli import OneLineParser
 
 
@@ -82,9 +82,9 @@ def cmd_status(args: argparse.Namespace) -> int:
 
 def cmd_list(args: argparse.Namespace) -> int:
     """The shipped sweeps, with their size."""
-    for path in sorted(SHIPPED.glob("*.toml")):
-        sweep = load_sweep(path)
-        print(f"{path.stem:12} {len(sweep):6} runs  {sweep.description}")
+    for name in shipped_names():
+        sweep = load_sweep(SHIPPED / f"{name}.toml")
+        print(f"{name:12} {len(sweep):6} runs  {sweep.description}")
     return 0
 
 

@@ -8,7 +8,7 @@ import time
 import traceback
 from typing import Any
 
-from batch.sweep import RunSpec
+from batch.sweep import PARAMETER_KEYS, RunSpec
 from model import FormationModel, __version__, invariants
 from model.state import NOT_MESSAGES, Signal
 
@@ -45,6 +45,9 @@ METRIC_COLUMNS = (
     "out_of_range",
     "beacons",
 )
+#: A metric named like a parameter keeps the parameter's column (what was asked: the switch
+#: script, the failures and leaves ordered) and is stored as what happened, NAME_done.
+STORED_AS = {name: f"{name}_done" if name in PARAMETER_KEYS else name for name in METRIC_COLUMNS}
 
 
 def _param_columns(spec: RunSpec) -> dict[str, Any]:
@@ -81,7 +84,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     metrics = snapshot["metrics"]
     row: dict[str, Any] = {"run_key": spec.key, "seed": spec.seed, **_param_columns(spec)}
     for name in METRIC_COLUMNS:
-        row[name] = metrics[name]
+        row[STORED_AS[name]] = metrics[name]
     by_signal = metrics["messages_by_signal"]
     for signal, column in MESSAGE_COLUMNS.items():
         row[column] = by_signal.get(signal, 0)

@@ -4,19 +4,21 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing
+import socket
 import time
 from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
-from tqdm import tqdm
-
 from batch.execute import run_one
+from batch.progress import Progress
 from batch.store import ResultStore
 from batch.sweep import RunSpec, Sweep
 
 FLUSH_SECONDS = 1.0
 FLUSH_RUNS = 64
+CONNECT_SECONDS = 5.0  # how long a --scheduler may take to answer
 
 
 @dataclass
@@ -69,32 +71,62 @@ def _wait_some(pending: set, wait: Callable) -> tuple[set, set]:
     return set(done), set(not_done)
 
 
-def _dask(
-    specs: Iterable[RunSpec], scheduler: str | None, local_workers: int | None
-) -> Iterator[dict[str, Any]]:
-    """Results from a Dask cluster: an existing one, or a LocalCluster started here."""
+@contextmanager
+def _backend(
+    workers: int, scheduler: str | None, dask_local: int | None
+) -> Iterator[Callable[[Iterable[RunSpec]], Iterator[dict[str, Any]]]]:
+    """Where the runs go: local processes, a Dask LocalCluster, or a scheduler that answered."""
+    if scheduler is None and dask_local is None:
+        yield lambda specs: _local(specs, workers)
+        return
     from distributed import Client, LocalCluster, wait
 
     cluster = None
     if scheduler is None:
         cluster = LocalCluster(
-            n_workers=local_workers or 1,
+            n_workers=dask_local or 1,
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
         )
         client = Client(cluster)
     else:
-        client = Client(scheduler, timeout=30)
+        client = _connect(scheduler)
     try:
-        workers = max(1, len(client.scheduler_info().get("workers", {})))
-        yield from _windowed(
-            specs, lambda s: client.submit(run_one, s, pure=False), workers * 4, wait
+        window = 4 * max(1, len(client.scheduler_info().get("workers", {})))
+        yield lambda specs: _windowed(
+            specs, lambda s: client.submit(run_one, s, pure=False), window, wait
         )
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _connect(address: str) -> Any:
+    """A Dask client of the scheduler at address; ValueError saying why if there is none."""
+    from distributed import Client
+    from distributed.comm import parse_address, parse_host_port
+
+    where = f"scheduler {address!r}"
+    try:
+        scheme, location = parse_address(address, strict=False)
+        if scheme in ("tcp", "tls"):  # a refused port or an unknown host fails at once
+            host, port = parse_host_port(location)
+            socket.create_connection((host, port), timeout=CONNECT_SECONDS).close()
+    except (ValueError, TypeError, OverflowError) as exc:
+        raise ValueError(f"{where}: {exc}; expected an address like tcp://host:8786") from None
+    except OSError as exc:
+        reason = exc.strerror or str(exc) or type(exc).__name__
+        raise ValueError(f"{where}: cannot connect ({reason})") from None
+    try:
+        return Client(address, timeout=CONNECT_SECONDS)
+    except OSError:
+        raise ValueError(
+            f"{where}: no Dask scheduler answered within {CONNECT_SECONDS:g} s"
+        ) from None
+    except Exception:  # something answered, in another protocol
+        raise ValueError(f"{where}: what answered there is not a Dask scheduler") from None
 
 
 def run_sweep(
@@ -108,40 +140,33 @@ def run_sweep(
     """Run every run of the sweep not yet in `out`, streaming results there as they finish."""
     started = time.perf_counter()
     store = ResultStore(out)
-    store.prepare(sweep)
-    done_keys, failed_keys = store.written_keys()
-    written = done_keys | failed_keys
-    total = len(sweep)
-    todo_count = sum(1 for spec in sweep.runs() if spec.key not in written)
-    todo = (spec for spec in sweep.runs() if spec.key not in written)
-    if scheduler is not None or dask_local is not None:
-        results = _dask(todo, scheduler, dask_local)
-    else:
-        results = _local(todo, workers)
-    outcome = Outcome(total, total - todo_count, 0, 0, False, 0.0)
-    buffer: list[dict[str, Any]] = []
-    last_flush = time.perf_counter()
-    bar = tqdm(total=todo_count, disable=not progress, unit="run", dynamic_ncols=True)
-    try:
-        for result in results:
-            buffer.append(result)
-            if "error" in result:
-                outcome.failed += 1
-            else:
-                outcome.done += 1
-            bar.update(1)
-            bar.set_postfix(failed=outcome.failed, refresh=False)
-            if len(buffer) >= FLUSH_RUNS or time.perf_counter() - last_flush > FLUSH_SECONDS:
-                store.write_chunk(buffer)
-                buffer = []
-                last_flush = time.perf_counter()
-    except KeyboardInterrupt:
-        outcome.interrupted = True
-    finally:
-        store.write_chunk(buffer)
-        bar.close()
-        close = getattr(results, "close", None)
-        if close is not None:
-            close()
+    store.check_compatible(sweep)
+    with _backend(workers, scheduler, dask_local) as backend:  # connected before any write
+        store.prepare(sweep)
+        done_keys, failed_keys = store.written_keys()
+        written = done_keys | failed_keys
+        todo = [spec for spec in sweep.runs() if spec.key not in written]
+        outcome = Outcome(len(sweep), len(sweep) - len(todo), 0, 0, False, 0.0)
+        results = backend(todo)
+        bar = Progress(todo, disable=not progress)
+        buffer: list[dict[str, Any]] = []
+        last_flush = time.perf_counter()
+        try:
+            for result in results:
+                buffer.append(result)
+                failed = "error" in result
+                outcome.failed += failed
+                outcome.done += not failed
+                bar.advance(result["key"], failed)
+                if len(buffer) >= FLUSH_RUNS or time.perf_counter() - last_flush > FLUSH_SECONDS:
+                    store.write_chunk(buffer)
+                    buffer = []
+                    last_flush = time.perf_counter()
+        except KeyboardInterrupt:
+            outcome.interrupted = True
+        finally:
+            store.write_chunk(buffer)
+            bar.close()
+            results.close()
     outcome.wall_time = time.perf_counter() - started
     return outcome

@@ -2,6 +2,7 @@
 
 ```
 DIR/sweep.toml                 the sweep, copied in
+DIR/.gitignore                 "*": git leaves a results folder out wherever it is
 DIR/runs/part-000001.parquet   one row per run (parameters, seed, run_key, metrics, wall time)
 DIR/joins/part-000001.parquet  one row per join, keyed by run_key
 DIR/errors/part-000001.parquet one row per failed run (run_key, parameters, traceback)
@@ -78,10 +79,14 @@ class ResultStore:
     def prepare(self, sweep: Sweep) -> None:
         """Create the folder and copy the sweep in; drop parts no manifest commits."""
         self.check_compatible(sweep)
-        for name in (*TABLES, "chunks"):
-            (self.root / name).mkdir(parents=True, exist_ok=True)
-        if not self.exists:
+        self.root.mkdir(parents=True, exist_ok=True)
+        if not self.exists:  # first, so that a folder with anything in it is a results folder
             _atomic_write(self.root / "sweep.toml", lambda p: Path(p).write_text(sweep.source))
+        ignore = self.root / ".gitignore"
+        if not ignore.exists():
+            ignore.write_text("# a results folder (python -m batch run): git leaves it out\n*\n")
+        for name in (*TABLES, "chunks"):
+            (self.root / name).mkdir(exist_ok=True)
         committed = {p.stem for p in (self.root / "chunks").glob("part-*.json")}
         for table in TABLES:
             for part in (self.root / table).glob("part-*.parquet"):

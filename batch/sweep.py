@@ -9,25 +9,34 @@ max_time = 1e7              # optional: model time after which a run stops unfin
 [parameters]                # any FormationModel keyword but events, trace and rng
 n_agents = [8, 16, 32]      # a list expands: one value per run
 formation = "wedge"         # a scalar stays the same in every run
+arrival = ["random", "leader"]
 switches = [[], ["line@200", "wedge@400"]]   # switch scripts: a list of scripts
+
+[seeds_by.arrival]          # optional: these values run with their own seeds instead
+leader = 1                  # (a policy that draws no random number needs one seed)
 ```
+
+Runs come costliest first (batch.cost), so the biggest start early and the workers finish
+together; each run's results depend on its parameters and seed only, never on the order.
 """
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import inspect
 import itertools
 import json
 import tomllib
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from batch.cost import expected_cost
 from model import FormationModel
 
-TOP_KEYS = ("description", "seeds", "time_limit", "max_time", "parameters")
+TOP_KEYS = ("description", "seeds", "seeds_by", "time_limit", "max_time", "parameters")
 NOT_SWEPT = ("self", "events", "trace", "rng")
 DEFAULTS: dict[str, Any] = {
     name: p.default
@@ -93,7 +102,7 @@ def run_key(params: Mapping[str, Any], seed: int) -> str:
 
 @dataclass(frozen=True)
 class Sweep:
-    """A validated sweep: the grid of parameter values and the seeds."""
+    """A validated sweep: the grid of parameter values, the seeds, and seeds set per value."""
 
     name: str
     description: str
@@ -102,22 +111,40 @@ class Sweep:
     time_limit: float | None
     max_time: float | None
     source: str  # the TOML text
+    seeds_by: dict[str, dict[str, tuple[int, ...]]] = field(default_factory=dict)
 
     def __len__(self) -> int:
-        size = len(self.seeds)
-        for values in self.grid.values():
-            size *= len(values)
-        return size
+        return sum(len(seeds) for _, seeds in self.combinations())
 
-    def runs(self) -> Iterator[RunSpec]:
-        """Every run, in a fixed order: the grid's product, each with every seed."""
+    def combinations(self) -> Iterator[tuple[dict[str, Any], tuple[int, ...]]]:
+        """Every point of the grid (all FormationModel keywords) with its seeds, in grid order."""
         keys = list(self.grid)
         for combo in itertools.product(*(self.grid[k] for k in keys)):
             params = {**DEFAULTS, **dict(zip(keys, combo, strict=True))}
             if params["mode"] == "spatial" and "arrival" not in self.grid:
                 params["arrival"] = None  # free agents find the formation themselves
+            yield params, self.seeds_of(params)
+
+    def seeds_of(self, params: Mapping[str, Any]) -> tuple[int, ...]:
+        """The seeds of one grid point: its seeds_by entry if it has one, else the seeds."""
+        chosen = {
+            (key, params[key]): by[params[key]]
+            for key, by in self.seeds_by.items()
+            if isinstance(params[key], str) and params[key] in by
+        }
+        if len(set(chosen.values())) > 1:
+            named = " and ".join(f"seeds_by.{k}.{v}" for k, v in chosen)
+            raise ValueError(f"{self.name}: {named} give one run different seeds; make them agree")
+        return next(iter(chosen.values()), self.seeds)
+
+    def runs(self) -> Iterator[RunSpec]:
+        """Every run, costliest first (grid order among equals), each grid point's seeds in turn."""
+        points = sorted(
+            self.combinations(), key=lambda point: expected_cost(point[0]), reverse=True
+        )
+        for params, seeds in points:
             frozen = tuple((k, _freeze(params[k])) for k in PARAMETER_KEYS)
-            for seed in self.seeds:
+            for seed in seeds:
                 yield RunSpec(frozen, seed, self.max_time, self.time_limit)
 
 
@@ -203,12 +230,43 @@ def parse_sweep(text: str, name: str = "sweep") -> Sweep:
     for formation, script in itertools.product(formations, grid.get("switches", [()])):
         _check_value_pair(formation, script, f"{name}: parameters.switches")
     seeds = _parse_seeds(data.get("seeds", 1), name)
+    seeds_by = _parse_seeds_by(data.get("seeds_by", {}), grid, name)
     limit = _optional_positive(data.get("time_limit"), f"{name}: time_limit")
     horizon = _optional_positive(data.get("max_time"), f"{name}: max_time")
     description = data.get("description", "")
     if not isinstance(description, str):
         raise ValueError(f"{name}: description {description!r}: expected a string")
-    return Sweep(name, description, grid, seeds, limit, horizon, text)
+    sweep = Sweep(name, description, grid, seeds, limit, horizon, text, seeds_by)
+    for _ in sweep.combinations():  # seeds_of raises if two seeds_by entries disagree on a run
+        pass
+    return sweep
+
+
+def _parse_seeds_by(
+    value: Any, grid: Mapping[str, list[Any]], name: str
+) -> dict[str, dict[str, tuple[int, ...]]]:
+    """[seeds_by.PARAMETER] tables: VALUE = seeds, for values of that parameter in the sweep."""
+    if not isinstance(value, dict):
+        raise ValueError(f"{name}: seeds_by {value!r}: expected [seeds_by.PARAMETER] tables")
+    out: dict[str, dict[str, tuple[int, ...]]] = {}
+    for key, table in value.items():
+        where = f"{name}: seeds_by.{key}"
+        if key not in PARAMETER_KEYS:
+            raise ValueError(
+                f"{name}: seeds_by: unknown parameter {key!r}; allowed: {', '.join(PARAMETER_KEYS)}"
+            )
+        if not isinstance(table, dict):
+            raise ValueError(f"{where} {table!r}: expected a table of VALUE = seeds")
+        names = [v for v in grid.get(key, [DEFAULTS[key]]) if isinstance(v, str)]
+        out[key] = {}
+        for item, seeds in table.items():
+            if item not in names:
+                allowed = ", ".join(names) or "none (only values that are names can be keyed)"
+                raise ValueError(
+                    f"{where}: {item!r} is not a value of {key} in this sweep; allowed: {allowed}"
+                )
+            out[key][item] = _parse_seeds(seeds, f"{where}.{item}")
+    return out
 
 
 def _check_value_pair(formation: str, script: tuple[str, ...], where: str) -> None:
@@ -256,9 +314,22 @@ def load_sweep(path: str | Path) -> Sweep:
 SHIPPED = Path(__file__).resolve().parent / "sweeps"
 
 
+def shipped_names() -> list[str]:
+    """The names of the shipped sweeps, sorted."""
+    return sorted(p.stem for p in SHIPPED.glob("*.toml"))
+
+
 def resolve_sweep(name_or_path: str) -> Path:
-    """A shipped sweep's file by name (``default``, ``smoke``), or the path as given."""
-    candidate = SHIPPED / f"{name_or_path}.toml"
-    if not Path(name_or_path).exists() and candidate.exists():
-        return candidate
-    return Path(name_or_path)
+    """A sweep file as given, or a shipped sweep's by name (``default``, ``smoke``)."""
+    path = Path(name_or_path)
+    if path.exists():
+        return path
+    if (SHIPPED / f"{name_or_path}.toml").is_file():
+        return SHIPPED / f"{name_or_path}.toml"
+    names = shipped_names()
+    close = difflib.get_close_matches(path.stem, names, n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    raise ValueError(
+        f"sweep {name_or_path!r}: no such file and no shipped sweep of that name{hint}; "
+        f"shipped: {', '.join(names)}"
+    )
