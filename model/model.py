@@ -34,17 +34,13 @@ from model.modes.spatial import Spatial, check_spatial
 from model.protocol.agents import FormationAgent
 from model.protocol.chain import chain_place
 from model.protocol.controller import Controller, ProtocolError
+from model.protocol.ledger import Ledger
 from model.protocol.messages import Message
 from model.protocol.state import Formation, Role, Signal, Status
 from model.world.geometry import right_vector, unit_heading
 from model.world.shape import slot_errors
 
 SNAPSHOT_SCHEMA = 1
-MET_ROLE = {
-    Signal.ANSWER_B: "leader",
-    Signal.ANSWER_C: "right_follower",
-    Signal.ANSWER_D: "left_follower",
-}
 SPATIAL_METRICS = {  # scripted runs report the spatial metrics too, at their empty values
     "avoidance_episodes": 0,
     "recovery_error_max": None,
@@ -218,7 +214,6 @@ class FormationModel(Model):
             random=self.random,
             n_agents=max(self.n_arrivals + 1, 8),
         )
-        self.controller = Controller(self)
         sampler = make_latency_sampler(self, self.latency, latency_model)
         self.network = Network(
             self,
@@ -241,14 +236,6 @@ class FormationModel(Model):
         self._origin = np.zeros(2)
         self._motion_end = 0.0
         self._last_script_time = 0.0
-        self.joins: dict[int, dict[str, Any]] = {}
-        self.members: list[FormationAgent] = []
-        self.balance_maneuvers = 0
-        self.joins_left = 0
-        self.joins_right = 0
-        self.leader_reassignments = 0
-        self.switch_orders = 0
-        self.switches = 0
         self._pending_orders: list[Formation] = []
         self._arrivals_made = 0
         self.time_to_rest: float | None = None
@@ -258,10 +245,12 @@ class FormationModel(Model):
         leader.SF = Status.IN_FORMATION
         leader.R = Role.LEADER
         leader.offset = [0.0, 0.0]
-        self.members.append(leader)
-        self.leader_agent = leader
+        self.ledger = Ledger(lambda: self.time, leader)
+        self.controller = Controller(self.network.send, self.ledger)
         self.mode = mode
         self.spatial = Spatial(self, spatial, n_free) if mode == "spatial" else None
+        if self.spatial is not None:
+            self.ledger.on_join.append(self.spatial.note_join)
 
         self._script = deque(script)
         for t in sorted({e.t for e in script}):
@@ -458,49 +447,46 @@ class FormationModel(Model):
             self._pending_orders.clear()
             self.controller.run_internal(leader)
 
-    # --- the account the rules keep (called by actions) -----------------------------------
-    def record_join(self, agent: FormationAgent, answer: Message) -> None:
-        """A newcomer has taken its place."""
-        self.joins[agent.join_index] = {
-            "time": self.time,
-            "arrival_time": agent.arrival_time,
-            "size_before": len(self.members),
-            "met_role": MET_ROLE[answer.signal],
-            "side": "left" if answer.signal is Signal.ANSWER_D else "right",
-            "met_side": agent.met[0],
-            "met_index": agent.met[1],
-            "balanced": False,
-        }
-        if self.spatial is not None:
-            self.spatial.note_join(agent)
-        self.members.append(agent)
-        if answer.signal is Signal.ANSWER_D:
-            self.joins_left += 1
-        else:
-            self.joins_right += 1
+    # --- the account the rules keep (model.protocol.ledger), as the model's attributes ----
+    @property
+    def members(self) -> list[FormationAgent]:
+        """The members of the formation, in the order they joined (the initial leader first)."""
+        return self.ledger.members
 
-    def record_balance(self, leader: FormationAgent) -> tuple[str, int]:
-        """The leader starts a balance maneuver and hands its role on."""
-        record = self.joins.get(leader.last_counted_join)
-        if record is not None:
-            record["balanced"] = True
-        leader.last_counted_join = -1
-        self.balance_maneuvers += 1
-        self.leader_reassignments += 1
-        return ("balance", self.balance_maneuvers - 1)
+    @property
+    def leader_agent(self) -> FormationAgent:
+        """The member that holds the leader role now (or last held it, mid hand-over)."""
+        return self.ledger.leader
 
-    def note_new_leader(self, agent: FormationAgent) -> None:
-        """An agent has taken the leader role."""
-        self.leader_agent = agent
+    @property
+    def joins(self) -> dict[int, dict[str, Any]]:
+        """Every join so far, by arrival index."""
+        return self.ledger.joins
 
-    def record_switch_order(self, leader: FormationAgent, target: Formation) -> tuple[str, int]:
-        """The leader takes a switch order and starts holding."""
-        self.switch_orders += 1
-        return ("switch", self.switch_orders - 1)
+    @property
+    def balance_maneuvers(self) -> int:
+        """Balance maneuvers started."""
+        return self.ledger.balance_maneuvers
 
-    def record_switch_start(self, leader: FormationAgent) -> None:
-        """The leader sends the switch wave."""
-        self.switches += 1
+    @property
+    def leader_reassignments(self) -> int:
+        """Times the leader role moved (balances and heals)."""
+        return self.ledger.leader_reassignments
+
+    @property
+    def joins_left(self) -> int:
+        """Joins on the left side."""
+        return self.ledger.joins_left
+
+    @property
+    def joins_right(self) -> int:
+        """Joins on the right side."""
+        return self.ledger.joins_right
+
+    @property
+    def switches(self) -> int:
+        """Switch waves the leader sent."""
+        return self.ledger.switches
 
     def note_motion(self, end: float) -> None:
         """An action under way ends at this time."""

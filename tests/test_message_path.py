@@ -72,7 +72,7 @@ def test_actions_that_keep_the_payload_never_write_it(case, name, a, b, c):
     out = msg.payload
     out.a, out.b, out.c, out.ln, out.rn = a, b, c, agent.left_n, agent.right_n
     before = tuple(getattr(out, field) for field in Payload.__slots__)
-    ctx = Context(agent.model, agent, msg, out, msg.cause)
+    ctx = Context(agent.model.ledger, agent, msg, out, msg.cause)
     ACTIONS[name](ctx)
     assert ctx.out is out
     assert tuple(getattr(out, field) for field in Payload.__slots__) == before

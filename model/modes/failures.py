@@ -222,11 +222,6 @@ class Failures:
                 self.model.controller.deliver(msg)
         self.poll()
 
-    def note_takeover(self, agent: FormationAgent) -> None:
-        """A first follower has taken the gone leader's role."""
-        self.model.leader_agent = agent
-        self.model.leader_reassignments += 1
-
     def _close(self) -> None:
         """The formation is at rest again: record the heal's time, cost and validity."""
         model = self.model

@@ -14,8 +14,8 @@ from model.protocol.messages import Cause, Message, Payload
 from model.protocol.state import Alignment, Balance, Formation, NeighbourRole, Signal
 
 if TYPE_CHECKING:
-    from model.model import FormationModel
     from model.protocol.agents import FormationAgent
+    from model.protocol.ledger import Ledger
 
 LEFT, RIGHT = "left", "right"
 
@@ -23,11 +23,11 @@ LEFT, RIGHT = "left", "right"
 class Context:
     """What one firing of a row works on."""
 
-    __slots__ = ("agent", "cause", "deferred", "model", "msg", "out", "payload_for", "targets")
+    __slots__ = ("agent", "cause", "deferred", "ledger", "msg", "out", "payload_for", "targets")
 
     def __init__(
         self,
-        model: FormationModel,
+        ledger: Ledger,
         agent: FormationAgent,
         msg: Message,
         out: Payload,
@@ -36,7 +36,7 @@ class Context:
         payload_for: dict[str, Payload] | None = None,
         deferred: bool = False,
     ) -> None:
-        self.model = model
+        self.ledger = ledger
         self.agent = agent
         self.msg = msg
         self.out = out
@@ -249,8 +249,8 @@ def act_adopt(ctx: Context) -> None:
 
 
 def act_joined(ctx: Context) -> None:
-    """Record the join in the model's account."""
-    ctx.model.record_join(ctx.agent, ctx.msg)
+    """Record the join in the ledger."""
+    ctx.ledger.record_join(ctx.agent, ctx.msg)
 
 
 def act_first(ctx: Context) -> None:
@@ -294,7 +294,7 @@ def act_handover(ctx: Context) -> None:
     agent = ctx.agent
     diff = agent.left_count - agent.right_count
     ctx.out = Payload(imbalance=diff - 2 if diff > 0 else diff + 2)
-    ctx.cause = ctx.model.record_balance(agent)
+    ctx.cause = ctx.ledger.record_balance(agent)
     set_counts(agent, 0)
 
 
@@ -302,7 +302,7 @@ def act_take_lead(ctx: Context) -> None:
     """Become the leader with the counts handed over (u, w)."""
     agent = ctx.agent
     set_counts(agent, ctx.msg.payload.imbalance)
-    ctx.model.note_new_leader(agent)
+    ctx.ledger.note_new_leader(agent)
     ctx.payload_for["both"] = Payload()
 
 
@@ -316,7 +316,7 @@ def act_start_hold(ctx: Context) -> None:
     agent.awaiting = Counter(
         {side: 1 for side in (LEFT, RIGHT) if agent.neighbour(side) is not None}
     )
-    ctx.cause = ctx.model.record_switch_order(agent, agent.switch_target)
+    ctx.cause = ctx.ledger.record_switch_order(agent)
     agent.switch_cause = ctx.cause
     ctx.out = Payload()
 
@@ -363,7 +363,7 @@ def act_end_switch(ctx: Context) -> None:
     agent.held = False
     if agent.switch_target is Formation.COLUMN:
         set_counts(agent, (agent.left_count - agent.right_count) % 2)
-    ctx.model.record_switch_start(agent)
+    ctx.ledger.record_switch_start(agent)
 
 
 def act_zip_leader(ctx: Context) -> None:
@@ -506,7 +506,7 @@ def act_take_over(ctx: Context) -> None:
             ctx.targets["census_" + side] = first
             ctx.payload_for["census_" + side] = Payload(c=0, side=side, address=agent)
     set_counts(agent, 0)
-    ctx.model.failures.note_takeover(agent)
+    ctx.ledger.note_takeover(agent)
 
 
 def act_census_end(ctx: Context) -> None:

@@ -65,7 +65,7 @@ def _firing_source(rule: Rule, env: dict[str, object]) -> str:
         lines.append("        payload = payload.copy()")
     else:
         lines.append("    payload = payload.copy()")
-    lines.append("    ctx = Context(controller.model, agent, msg, payload, msg.cause)")
+    lines.append("    ctx = Context(controller.ledger, agent, msg, payload, msg.cause)")
     for k, name in enumerate(rule.actions):
         env[f"a{k}"] = ACTIONS[name]
         lines.append(f"    a{k}(ctx)  # {name}")
@@ -77,7 +77,7 @@ def _firing_source(rule: Rule, env: dict[str, object]) -> str:
         env[f"u{k}"] = value
         lines.append(f"    agent.{name} = u{k}")
     if any(dest not in ("self", "both") for _, dest in rule.outputs):
-        lines.append("    send = controller.model.network.send")
+        lines.append("    send = controller.send")
     for k, (signal, dest) in enumerate(rule.outputs):
         env[f"s{k}"] = signal
         if dest in ("self", "both"):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections import Counter, defaultdict
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from model.protocol.actions import PREDICATES, Context
@@ -12,8 +13,8 @@ from model.protocol.rules import TABLE, Rule
 from model.protocol.state import Signal, Status
 
 if TYPE_CHECKING:
-    from model.model import FormationModel
     from model.protocol.agents import FormationAgent
+    from model.protocol.ledger import Ledger
 
 INTERNAL_CAUSE = ("internal", -1)
 MAX_INTERNAL_FIRINGS = 32
@@ -71,8 +72,9 @@ def _blocking(agent: FormationAgent) -> tuple:
 class Controller:
     """Runs the rule table for every agent: one controller, the same for all (section 3.3.2)."""
 
-    def __init__(self, model: FormationModel) -> None:
-        self.model = model
+    def __init__(self, send: Callable[[Message], None], ledger: Ledger) -> None:
+        self.send = send  # puts a message in flight (the engine's network)
+        self.ledger = ledger  # where the rules' actions record joins, balances, switches
         # Firings by row label, written on the hot path (see Network.signal_counts).
         self.fired_counts: defaultdict[str, int] = defaultdict(int)
 
@@ -139,4 +141,4 @@ class Controller:
             payload = ctx.out
             if payload_for:
                 payload = payload_for.get(key) or payload_for.get(dest) or payload
-            self.model.network.send(Message(signal, agent, receiver, ctx.cause, payload))
+            self.send(Message(signal, agent, receiver, ctx.cause, payload))

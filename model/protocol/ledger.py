@@ -1,0 +1,87 @@
+"""The account the rules keep: members, who joined where and when, balances, switches, the leader.
+
+Actions record through it (``Context.ledger``); the model and its components read it. Others
+learn of a join through ``on_join`` (spatial mode times its rejoins there).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+from model.protocol.state import Signal
+
+if TYPE_CHECKING:
+    from model.protocol.agents import FormationAgent
+    from model.protocol.messages import Message
+
+MET_ROLE = {
+    Signal.ANSWER_B: "leader",
+    Signal.ANSWER_C: "right_follower",
+    Signal.ANSWER_D: "left_follower",
+}
+
+
+class Ledger:
+    """Joins, balance maneuvers, leader reassignments and switches, as the rules report them."""
+
+    def __init__(self, clock: Callable[[], float], leader: FormationAgent) -> None:
+        self._clock = clock
+        self.leader = leader
+        self.members: list[FormationAgent] = [leader]
+        self.joins: dict[int, dict[str, Any]] = {}
+        self.joins_left = 0
+        self.joins_right = 0
+        self.balance_maneuvers = 0
+        self.leader_reassignments = 0
+        self.switch_orders = 0
+        self.switches = 0
+        self.on_join: list[Callable[[FormationAgent], None]] = []
+
+    def record_join(self, agent: FormationAgent, answer: Message) -> None:
+        """A newcomer has taken its place (rows f, g, h)."""
+        self.joins[agent.join_index] = {
+            "time": self._clock(),
+            "arrival_time": agent.arrival_time,
+            "size_before": len(self.members),
+            "met_role": MET_ROLE[answer.signal],
+            "side": "left" if answer.signal is Signal.ANSWER_D else "right",
+            "met_side": agent.met[0],
+            "met_index": agent.met[1],
+            "balanced": False,
+        }
+        for listener in self.on_join:
+            listener(agent)
+        self.members.append(agent)
+        if answer.signal is Signal.ANSWER_D:
+            self.joins_left += 1
+        else:
+            self.joins_right += 1
+
+    def record_balance(self, leader: FormationAgent) -> tuple[str, int]:
+        """The leader starts a balance maneuver and hands its role on; the maneuver's cause."""
+        record = self.joins.get(leader.last_counted_join)
+        if record is not None:
+            record["balanced"] = True
+        leader.last_counted_join = -1
+        self.balance_maneuvers += 1
+        self.leader_reassignments += 1
+        return ("balance", self.balance_maneuvers - 1)
+
+    def note_new_leader(self, agent: FormationAgent) -> None:
+        """An agent has taken the leader role handed over by a balance (rows u, w)."""
+        self.leader = agent
+
+    def note_takeover(self, agent: FormationAgent) -> None:
+        """A first follower has taken a gone leader's role (heal rows x25, x26, x28)."""
+        self.leader = agent
+        self.leader_reassignments += 1
+
+    def record_switch_order(self, leader: FormationAgent) -> tuple[str, int]:
+        """The leader takes a switch order and starts holding; the switch's cause."""
+        self.switch_orders += 1
+        return ("switch", self.switch_orders - 1)
+
+    def record_switch_start(self, leader: FormationAgent) -> None:
+        """The leader sends the switch wave."""
+        self.switches += 1
