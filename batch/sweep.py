@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import difflib
 import hashlib
-import inspect
 import itertools
 import json
 import tomllib
@@ -35,13 +34,12 @@ from typing import Any
 
 from batch.cost import expected_cost
 from model import FormationModel
+from model import params as keywords
 
 TOP_KEYS = ("description", "seeds", "seeds_by", "time_limit", "max_time", "parameters")
 NOT_SWEPT = ("self", "events", "trace", "rng")
 DEFAULTS: dict[str, Any] = {
-    name: p.default
-    for name, p in inspect.signature(FormationModel.__init__).parameters.items()
-    if name not in NOT_SWEPT
+    name: value for name, value in keywords.DEFAULTS.items() if name not in NOT_SWEPT
 }
 DEFAULTS["n_agents"] = 11
 DEFAULTS["arrival"] = "random"
@@ -176,16 +174,24 @@ def _expand_switches(value: Any, where: str) -> list[tuple[str, ...]]:
 
 
 def _check_value(key: str, value: Any, where: str) -> None:
-    """Build a small model with this one value to let FormationModel judge it."""
-    kwargs: dict[str, Any] = {key: list(value) if key == "switches" else value}
-    if key != "n_agents":
-        kwargs["n_agents"] = 1
-    if key in ("failures", "leaves") and isinstance(value, int):
-        kwargs["n_agents"] = max(value, 0) + 1  # judged alone, with room to lose them
+    """One value of one keyword, judged on its own by the model's parameter table."""
     try:
-        FormationModel(**kwargs)
-    except (ValueError, TypeError) as exc:
-        raise ValueError(f"{where} {value!r}: {exc}") from None
+        keywords.check_value(key, list(value) if key == "switches" else value)
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
+
+
+def _check_combinations(sweep: Sweep) -> None:
+    """Every point of the grid, judged whole by the model it would build (nothing is run)."""
+    for point, _ in sweep.combinations():
+        kwargs = RunSpec(tuple(sorted(point.items())), 0).kwargs
+        try:
+            FormationModel(**kwargs)
+        except ValueError as exc:
+            varied = ", ".join(f"{k}={point[k]!r}" for k in sweep.grid if len(sweep.grid[k]) > 1)
+            raise ValueError(
+                f"{sweep.name}: the run with {varied or 'these parameters'}: {exc}"
+            ) from None
 
 
 def parse_sweep(text: str, name: str = "sweep") -> Sweep:
@@ -237,8 +243,7 @@ def parse_sweep(text: str, name: str = "sweep") -> Sweep:
     if not isinstance(description, str):
         raise ValueError(f"{name}: description {description!r}: expected a string")
     sweep = Sweep(name, description, grid, seeds, limit, horizon, text, seeds_by)
-    for _ in sweep.combinations():  # seeds_of raises if two seeds_by entries disagree on a run
-        pass
+    _check_combinations(sweep)  # (seeds_of raises if two seeds_by entries disagree on a run)
     return sweep
 
 

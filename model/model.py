@@ -28,7 +28,6 @@ from model.modes.script import (
     parse_formation,
     parse_selector,
     parse_switch,
-    read_scenario,
 )
 from model.modes.spatial import Spatial, check_spatial
 from model.protocol.agents import FormationAgent
@@ -37,6 +36,7 @@ from model.protocol.controller import Controller, ProtocolError
 from model.protocol.ledger import Ledger
 from model.protocol.messages import Message
 from model.protocol.state import Formation, Role, Signal, Status
+from model.scenario import read_scenario
 from model.world.geometry import right_vector, unit_heading
 from model.world.shape import slot_errors
 

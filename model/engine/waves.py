@@ -141,7 +141,7 @@ class WaveEngine:
     # --- ownership of the lazy state ------------------------------------------------------
     def _stamp_now(self) -> tuple:
         m = self.model
-        return (m.network.total, m.switch_orders, m.balance_maneuvers, len(m.members))
+        return (m.network.total, m.ledger.switch_orders, m.ledger.balance_maneuvers, len(m.members))
 
     def _fresh(self) -> bool:
         """True when the arrays describe the formation as it is (nothing ran since)."""
@@ -496,7 +496,7 @@ class WaveEngine:
         # --- the newcomer takes its place --------------------------------------------
         join_side, inward = (LEFT, RIGHT) if met_left else (RIGHT, LEFT)
         newcomer.F = member.F
-        model.record_join(newcomer, Message(answer, member, newcomer, cause))
+        model.ledger.record_join(newcomer, Message(answer, member, newcomer, cause))
         model.joins[newcomer.join_index]["time"] = plan["clock"].at(plan["a"])
         newcomer.SF = Status.IN_FORMATION
         newcomer.R = Role.FOLLOWER
@@ -561,7 +561,7 @@ class WaveEngine:
         second = self._at(c + 2 * hs)
         third = self._at(c + 3 * hs)
         first_light = self._at(c - hs)
-        cause = model.record_balance(leader)
+        cause = model.ledger.record_balance(leader)
         set_counts(leader, 0)
         right = hs > 0
         fired["k" if right else "n"] += 1
@@ -595,7 +595,7 @@ class WaveEngine:
         leader.RN = NeighbourRole.LEADER
         new_leader.R = Role.LEADER
         set_counts(new_leader, bal["imbalance"])
-        model.note_new_leader(new_leader)
+        model.ledger.note_new_leader(new_leader)
         if second is not None:
             second.RN = NeighbourRole.LEADER
         for agent in (first_light, third):

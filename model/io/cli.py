@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from model.model import FormationModel
-from model.modes.script import ARRIVAL_POLICIES, DEPARTURE_TARGETS, FORMATIONS
+from model.params import BY_NAME, KEYWORDS, boolean
 from model.protocol.controller import ProtocolError
 from model.protocol.state import Formation
 from model.world import invariants
@@ -31,31 +31,7 @@ def build_parser() -> OneLineParser:
 
     run = sub.add_parser("run", help="run one scenario to rest and report it")
     run.add_argument("--scenario", type=Path, help="a JSON scenario file")
-    run.add_argument("--agents", type=int, help="N, total agents with the initial leader")
-    run.add_argument("--formation", choices=FORMATIONS, help="initial formation (default wedge)")
-    run.add_argument("--arrival", choices=ARRIVAL_POLICIES, help="arrival policy")
-    run.add_argument("--arrival-interval", type=float, help="time between arrivals")
-    run.add_argument("--latency", type=float, help="message latency (default 1.0)")
-    run.add_argument(
-        "--latency-model", choices=("constant", "uniform", "exponential"), help="latency model"
-    )
-    run.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    run.add_argument(
-        "--switch", action="append", default=[], metavar="FORMATION@T", help="switch order"
-    )
-    run.add_argument("--loss", type=float, help="message loss probability, [0, 0.5)")
-    run.add_argument("--failures", type=int, help="members that fail after assembly")
-    run.add_argument("--leaves", type=int, help="members that leave after assembly")
-    run.add_argument(
-        "--fail-target", choices=DEPARTURE_TARGETS, help="whom they hit (default random)"
-    )
-    run.add_argument("--mode", choices=("scripted", "spatial"), help="default scripted")
-    run.add_argument("--formation-velocity", type=float, help="fv (default 0)")
-    run.add_argument("--recovery-timeout", type=float, help="spatial mode: detour time limit")
-    run.add_argument(
-        "--sequential", action="store_true", default=None, help="joins one at a time, at rest"
-    )
-    run.add_argument("--engine", choices=("messages", "waves"), help="default messages")
+    add_keyword_flags(run)
     run.add_argument("--max-time", type=float, help="give up at this time")
     run.add_argument("--json", action="store_true", help="print exactly the snapshot as JSON")
     run.add_argument("--png", type=Path, help="draw the formation at rest to this PNG file")
@@ -72,48 +48,48 @@ def build_parser() -> OneLineParser:
     return parser
 
 
+def add_keyword_flags(run: argparse.ArgumentParser) -> None:
+    """One flag per FormationModel keyword that has one (``model.params.KEYWORDS``)."""
+    for keyword in KEYWORDS:
+        if keyword.flag is None:
+            continue
+        shown = "none" if keyword.default in (None, ()) else keyword.default
+        if keyword.name == "rng":  # a run from the shell is reproducible unless told otherwise
+            run.add_argument(keyword.flag, dest="rng", type=int, default=0, help="seed (default 0)")
+        elif keyword.name == "switches":
+            run.add_argument(
+                keyword.flag, dest="switches", action="append", metavar="FORMATION@T",
+                help=f"{keyword.doc} (repeat for more)",
+            )  # fmt: skip
+        elif keyword.check is boolean:
+            run.add_argument(
+                keyword.flag, dest=keyword.name, action=argparse.BooleanOptionalAction,
+                help=f"{keyword.doc} (default {str(shown).lower()})",
+            )  # fmt: skip
+        else:
+            run.add_argument(
+                keyword.flag, dest=keyword.name, type=keyword.parse, choices=keyword.choices,
+                help=f"{keyword.doc} (default {shown})",
+            )  # fmt: skip
+
+
+#: Flags that say who arrives when, which a scenario's events already say.
+NOT_WITH_SCENARIO = ("n_agents", "arrival", "arrival_interval")
+
+
 def model_from_args(args: argparse.Namespace) -> FormationModel:
     """The model the run flags describe (ValueError for impossible combinations)."""
-    overrides: dict[str, Any] = {}
-    for flag, key in (
-        ("latency", "latency"),
-        ("latency_model", "latency_model"),
-        ("loss", "loss"),
-        ("failures", "failures"),
-        ("leaves", "leaves"),
-        ("fail_target", "fail_target"),
-        ("mode", "mode"),
-        ("formation_velocity", "formation_velocity"),
-        ("recovery_timeout", "recovery_timeout"),
-        ("sequential", "sequential"),
-        ("engine", "engine"),
-    ):
-        if getattr(args, flag) is not None:
-            overrides[key] = getattr(args, flag)
-    if args.switch:
-        overrides["switches"] = list(args.switch)
-    if args.scenario is not None:
-        clash = [
-            f"--{f.replace('_', '-')}"
-            for f in ("agents", "arrival", "arrival_interval")
-            if getattr(args, f) is not None
-        ]
-        if clash:
-            raise ValueError(
-                f"{clash[0]} cannot be used with --scenario (its events say who arrives)"
-            )
-        if args.formation is not None:
-            overrides["formation"] = args.formation
-        return FormationModel.from_scenario(args.scenario, rng=args.seed, **overrides)
-    for flag, key in (
-        ("agents", "n_agents"),
-        ("formation", "formation"),
-        ("arrival", "arrival"),
-        ("arrival_interval", "arrival_interval"),
-    ):
-        if getattr(args, flag) is not None:
-            overrides[key] = getattr(args, flag)
-    return FormationModel(rng=args.seed, **overrides)
+    given = {
+        k.name: getattr(args, k.name)
+        for k in KEYWORDS
+        if k.flag is not None and getattr(args, k.name) is not None
+    }
+    if args.scenario is None:
+        return FormationModel(**given)
+    clash = [BY_NAME[name].flag for name in NOT_WITH_SCENARIO if name in given]
+    if clash:
+        raise ValueError(f"{clash[0]} cannot be used with --scenario (its events say who arrives)")
+    return FormationModel.from_scenario(args.scenario, **given)
 
 
 def rest_time(snapshot: dict[str, Any]) -> float:

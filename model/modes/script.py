@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from model.protocol.state import Formation
@@ -15,29 +13,6 @@ FORMATIONS = tuple(f.value for f in Formation)
 ARRIVAL_POLICIES = ("random", "leader", "left_end", "right_end", "alternate_ends")
 NAMED_MEMBERS = ("leader", "left_end", "right_end", "random")
 SIDES = ("left", "right")
-SCENARIO_KEYS = (
-    "beacon_period",
-    "beacon_timeout",
-    "description",
-    "events",
-    "formation",
-    "formation_velocity",
-    "heading",
-    "latency",
-    "latency_model",
-    "loss",
-    "spacing",
-    "timed_moves",
-    # spatial mode (docs/protocol.md section 10)
-    "mode",
-    "n_agents",
-    "searching_velocity",
-    "beacon_range",
-    "workspace",
-    "contact_range",
-    "obstacles",
-    "recovery_timeout",
-)
 EVENT_KINDS = ("arrive", "switch", "fail", "leave")
 DEPARTURE_TARGETS = ("random", "leader", "left_end", "right_end")
 
@@ -192,45 +167,3 @@ def generated_arrivals(n_agents: int, policy: str, interval: float) -> list[Scri
             name = "right_end" if k % 2 else "left_end"
         events.append(ScriptEvent(k * interval, arrive=Selector(name)))
     return events
-
-
-def read_scenario(source: Mapping[str, Any] | str | Path) -> dict[str, Any]:
-    """A scenario as FormationModel keywords, from a dict or a JSON file."""
-    where = "scenario"
-    if isinstance(source, str | Path):
-        path = Path(source)
-        where = f"scenario {str(path)!r}"
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise ValueError(f"{where}: cannot read ({exc.strerror})") from None
-        except UnicodeDecodeError as exc:
-            raise ValueError(f"{where}: not UTF-8 text (byte {exc.start})") from None
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ValueError(
-                f"{where}: not valid JSON (line {exc.lineno} column {exc.colno}: {exc.msg})"
-            ) from None
-    else:
-        data = source
-    if not isinstance(data, Mapping):
-        raise ValueError(f"{where}: expected a JSON object with formation and events")
-    unknown = sorted(set(data) - set(SCENARIO_KEYS))
-    if unknown:
-        raise ValueError(
-            f"{where}: unknown key {unknown[0]!r}; allowed: {', '.join(SCENARIO_KEYS)}"
-        )
-    spatial = data.get("mode") == "spatial"
-    if "events" not in data and not spatial:
-        raise ValueError(f"{where}: missing key 'events' (a list of arrive, switch, fail, leave)")
-    if spatial and "events" in data:
-        raise ValueError(f"{where}: 'events' with mode 'spatial': free agents find the formation")
-    if "n_agents" in data and not spatial:
-        raise ValueError(f"{where}: 'n_agents' needs mode 'spatial' (else the events say who)")
-    kwargs = {k: v for k, v in data.items() if k != "description"}
-    if not spatial:
-        kwargs["events"] = parse_events(data["events"], f"{where} events")
-    if "heading" in kwargs and isinstance(kwargs["heading"], list):
-        kwargs["heading"] = tuple(kwargs["heading"])
-    return kwargs

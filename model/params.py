@@ -1,0 +1,230 @@
+"""Every FormationModel keyword, once: its default, its meaning, its check, and its flag.
+
+``KEYWORDS`` is the one table of the model's parameters, a row per keyword, as ``rules.py`` is
+the one table of the protocol. ``FormationModel``'s signature, the scenario reader's keys, the
+flags of ``python -m model run`` and the sweep checks are all read from it; adding a keyword
+means adding its row here (and its line in the README). Each row's check judges the value on
+its own, with a one-line ``ValueError`` naming it and what is allowed; combinations of values
+(``timed_moves`` without a velocity, ``events`` with ``n_agents`` ...) are the model's to judge.
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from model.engine.network import LATENCY_MODELS
+from model.engine.reliable import check_loss
+from model.engine.waves import ENGINES
+from model.modes.script import (
+    ARRIVAL_POLICIES,
+    DEPARTURE_TARGETS,
+    FORMATIONS,
+    check_number,
+    parse_events,
+    parse_formation,
+    parse_switch,
+)
+from model.modes.spatial import MODES
+from model.world.geometry import unit_heading
+from model.world.obstacles import parse_obstacles
+
+
+@dataclass(frozen=True)
+class Keyword:
+    """One FormationModel keyword: a row of the parameter table."""
+
+    name: str
+    default: Any
+    doc: str
+    check: Callable[[Any, str], object]  # raises ValueError naming the value and what is allowed
+    flag: str | None = None  # its flag in ``python -m model run`` (None: scenario files only)
+    parse: Callable[[str], Any] | None = None  # how the flag's text becomes a value
+    choices: tuple[str, ...] | None = None
+    in_scenario: bool = True  # a scenario file may set it
+
+
+def choice(options: Sequence[str], optional: bool = False) -> Callable[[Any, str], object]:
+    """A check: one of these names (or None, if optional)."""
+
+    def check(value: Any, where: str) -> object:
+        if value is None and optional:
+            return value
+        if not isinstance(value, str) or value not in options:
+            raise ValueError(f"{where} {value!r}: expected one of {', '.join(options)}")
+        return value
+
+    return check
+
+
+def number(
+    *, minimum: float = 0.0, strict: bool = False, integer: bool = False, optional: bool = False
+) -> Callable[[Any, str], object]:
+    """A check: a finite number at or above (strict: above) a minimum (or None, if optional)."""
+
+    def check(value: Any, where: str) -> object:
+        if value is None and optional:
+            return value
+        return check_number(value, where, minimum=minimum, strict=strict, integer=integer)
+
+    return check
+
+
+def boolean(value: Any, where: str) -> object:
+    """A check: true or false."""
+    if not isinstance(value, bool):
+        raise ValueError(f"{where} {value!r}: expected true or false")
+    return value
+
+
+def seed(value: Any, where: str) -> object:
+    """A check: an integer seed or None."""
+    if value is not None and (isinstance(value, bool) or not isinstance(value, int)):
+        raise ValueError(f"{where} {value!r}: expected an integer seed or None")
+    return value
+
+
+def switch_script(value: Any, where: str) -> object:
+    """A check: switch orders 'FORMATION@T' (a string, or a list of them or of pairs)."""
+    items = [value] if isinstance(value, str) else value
+    if not isinstance(items, Sequence) or isinstance(items, bytes | bytearray):
+        raise ValueError(f"{where} {value!r}: expected a list of 'FORMATION@T' orders")
+    for i, spec in enumerate(items):
+        parse_switch(spec, f"{where}[{i}]")
+    return value
+
+
+def events(value: Any, where: str) -> object:
+    """A check: None, or a list of scenario events."""
+    return value if value is None else parse_events(value, where)
+
+
+def heading(value: Any, where: str) -> object:
+    """A check: a non-zero 2-vector."""
+    return unit_heading(value)
+
+
+def formation(value: Any, where: str) -> object:
+    """A check: line, column or wedge."""
+    return parse_formation(value, where)
+
+
+def obstacles(value: Any, where: str) -> object:
+    """A check: a list of circle / rect obstacles."""
+    return parse_obstacles(value, where)
+
+
+def loss(value: Any, where: str) -> object:
+    """A check: a loss probability in [0, 0.5)."""
+    return check_loss(value)
+
+
+def _on_off(text: str) -> bool:
+    """A boolean flag's value."""
+    if text.lower() in ("true", "1", "yes", "on"):
+        return True
+    if text.lower() in ("false", "0", "no", "off"):
+        return False
+    raise ValueError(f"{text!r}: expected true or false")
+
+
+#: The model's keywords, in the order of FormationModel's signature.
+KEYWORDS: tuple[Keyword, ...] = (
+    Keyword("n_agents", None, "N, all agents, the initial leader included (11 without events)",
+            number(minimum=1, integer=True, optional=True), "--agents", int, in_scenario=True),
+    Keyword("formation", "wedge", "the initial formation F", formation, "--formation",
+            choices=FORMATIONS),
+    Keyword("arrival", None, "which member each newcomer meets (random without events)",
+            choice(ARRIVAL_POLICIES, optional=True), "--arrival", choices=ARRIVAL_POLICIES,
+            in_scenario=False),
+    Keyword("arrival_interval", 20.0, "time between arrivals (0: all at once)", number(),
+            "--arrival-interval", float, in_scenario=False),
+    Keyword("latency", 1.0, "message latency (mean, for the random models)",
+            number(strict=True), "--latency", float),
+    Keyword("latency_model", "constant", "constant, uniform (0.5-1.5 latency) or exponential",
+            choice(LATENCY_MODELS), "--latency-model", choices=LATENCY_MODELS),
+    Keyword("spacing", 1.0, "d, the distance between neighbouring slots", number(strict=True),
+            "--spacing", float),
+    Keyword("heading", (0.0, 1.0), "the formation's heading, a 2-vector", heading),
+    Keyword("switches", (), "switch orders 'FORMATION@T' given to the leader", switch_script,
+            "--switch", in_scenario=False),
+    Keyword("events", None, "explicit scenario events instead of n_agents and arrival", events),
+    Keyword("sequential", False, "each arrival waits for rest, then arrival_interval", boolean,
+            "--sequential", _on_off, in_scenario=False),
+    Keyword("formation_velocity", 0.0, "fv, the formation's speed along its heading", number(),
+            "--formation-velocity", float),
+    Keyword("timed_moves", False, "moves take distance / fv instead of completing at once",
+            boolean, "--timed-moves", _on_off),
+    Keyword("mode", "scripted", "scripted arrivals, or spatial search by beacons",
+            choice(MODES), "--mode", choices=MODES),
+    Keyword("searching_velocity", 1.0, "sv, the free agents' speed (spatial mode)",
+            number(strict=True), "--searching-velocity", float),
+    Keyword("beacon_period", 1.0, "time between the members' HELLO beacons",
+            number(strict=True), "--beacon-period", float),
+    Keyword("beacon_range", 30.0, "distance within which a beacon is heard (spatial mode)",
+            number(strict=True), "--beacon-range", float),
+    Keyword("workspace", 20.0, "side of the square free agents scatter in (spatial mode)",
+            number(strict=True), "--workspace", float),
+    Keyword("contact_range", 1.0, "a free agent this close to a member meets it (spatial mode)",
+            number(strict=True), "--contact-range", float),
+    Keyword("obstacles", (), "circles and rectangles in world coordinates (spatial mode)",
+            obstacles),
+    Keyword("recovery_timeout", 60.0, "a member still detouring after this leaves and searches",
+            number(strict=True), "--recovery-timeout", float),
+    Keyword("loss", 0.0, "probability that a transmission is lost, in [0, 0.5)", loss,
+            "--loss", float),
+    Keyword("beacon_timeout", None, "a neighbour silent this long is taken for failed "
+            "(default 2.5 beacon periods)", number(strict=True, optional=True),
+            "--beacon-timeout", float),
+    Keyword("failures", 0, "members that fail one at a time after assembly",
+            number(integer=True), "--failures", int, in_scenario=False),
+    Keyword("leaves", 0, "members that leave one at a time after assembly",
+            number(integer=True), "--leaves", int, in_scenario=False),
+    Keyword("fail_target", "random", "whom those failures and leaves hit",
+            choice(DEPARTURE_TARGETS), "--fail-target", choices=DEPARTURE_TARGETS,
+            in_scenario=False),
+    Keyword("trace", False, "keep every message in model.network.trace", boolean,
+            in_scenario=False),
+    Keyword("rng", None, "the seed of the model's random number generator", seed, "--seed",
+            int, in_scenario=False),
+    Keyword("engine", "messages", "messages, or waves: lone joins applied in bulk",
+            choice(ENGINES), "--engine", choices=ENGINES, in_scenario=False),
+)  # fmt: skip
+BY_NAME: dict[str, Keyword] = {k.name: k for k in KEYWORDS}
+DEFAULTS: dict[str, Any] = {k.name: k.default for k in KEYWORDS}
+#: What a scenario file may hold: the keywords it may set, and its own description.
+SCENARIO_KEYS: tuple[str, ...] = (
+    *(k.name for k in KEYWORDS if k.in_scenario),
+    "description",
+)
+
+
+def check_value(name: str, value: Any, where: str | None = None) -> object:
+    """One keyword's value judged on its own, or ValueError naming it and what is allowed."""
+    keyword = BY_NAME.get(name)
+    if keyword is None:
+        raise ValueError(f"unknown keyword {name!r}; allowed: {', '.join(BY_NAME)}")
+    return keyword.check(value, name if where is None else where)
+
+
+def check_keywords(given: Mapping[str, Any]) -> dict[str, Any]:
+    """Every keyword with its value (the default where none is given), each judged on its own."""
+    unknown = [name for name in given if name not in BY_NAME]
+    if unknown:
+        raise ValueError(f"unknown keyword {unknown[0]!r}; allowed: {', '.join(BY_NAME)}")
+    values = {**DEFAULTS, **given}
+    for keyword in KEYWORDS:
+        keyword.check(values[keyword.name], keyword.name)
+    return values
+
+
+def signature() -> inspect.Signature:
+    """FormationModel's signature, keyword by keyword, with the defaults of the table."""
+    params = [inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
+    params += [
+        inspect.Parameter(k.name, inspect.Parameter.KEYWORD_ONLY, default=k.default)
+        for k in KEYWORDS
+    ]
+    return inspect.Signature(params, return_annotation=None)
