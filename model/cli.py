@@ -66,6 +66,10 @@ def build_parser() -> OneLineParser:
     demo = sub.add_parser("demo", help="the thesis's 11-agent wedge, switched to a line and back")
     demo.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
     demo.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+
+    from model.verify.cli import add_parser as add_verify  # issue 15: the verify subcommand
+
+    add_verify(sub)
     return parser
 
 
@@ -178,6 +182,10 @@ def check_output_folder(path: Path, flag: str) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     """Run one scenario to rest."""
     check_output_path(args.png, "--png")
+    from model.verify import trace  # a scenario with a forced delivery order (issue 15)
+
+    if trace.is_forced(args.scenario):
+        return trace.cmd_replay(args.scenario)
     model = model_from_args(args)
     snapshot = model.run_to_rest(max_time=args.max_time)
     if args.json:
@@ -245,6 +253,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             else:
                 args.update.write_text(with_table(args.update.read_text(encoding="utf-8")))
             return 0
+        if args.command == "verify":
+            from model.verify.cli import cmd_verify
+
+            return cmd_verify(args)
         return cmd_demo(args)
     except ValueError as exc:
         print(f"{parser.prog} {args.command}: error: {exc}", file=sys.stderr)

@@ -1,0 +1,1 @@
+"""The controller's Petri net, generated from the rule table (``model.rules``)."""

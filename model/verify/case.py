@@ -1,0 +1,125 @@
+"""What the explorer explores: a shape, a formation already at rest, and scripted events."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from model.scenario import (
+    ScriptEvent,
+    Selector,
+    check_number,
+    check_switch_sequence,
+    parse_events,
+    parse_formation,
+    parse_selector,
+)
+from model.state import Formation
+
+#: The keys a verify scenario file may hold (a run scenario's, plus the verify ones).
+VERIFY_KEYS = ("description", "formation", "base", "events", "delivery_order", "expect")
+
+
+@dataclass(frozen=True)
+class Case:
+    """A formation of ``base`` members at rest, then the events, explored in every order."""
+
+    formation: Formation
+    base: int = 1
+    events: tuple[ScriptEvent, ...] = ()
+
+    @property
+    def groups(self) -> tuple[tuple[ScriptEvent, ...], ...]:
+        """The events grouped by instant: a group happens at once, groups in time order."""
+        out: list[list[ScriptEvent]] = []
+        for event in self.events:
+            if out and out[-1][0].t == event.t:
+                out[-1].append(event)
+            else:
+                out.append([event])
+        return tuple(tuple(g) for g in out)
+
+    @property
+    def n_agents(self) -> int:
+        """Every agent of the case: the base members and the newcomers."""
+        return self.base + sum(1 for e in self.events if e.arrive is not None)
+
+    def name(self) -> str:
+        """A short readable name, e.g. ``wedge 2+[leader,R1] ->line``."""
+        arrivals = [_selector_name(e.arrive) for e in self.events if e.arrive is not None]
+        switches = [f" ->{e.switch}" for e in self.events if e.switch is not None]
+        return f"{self.formation} {self.base}+[{','.join(arrivals)}]{''.join(switches)}"
+
+    def to_json(self) -> dict[str, Any]:
+        """The case as scenario keys (formation, base, events)."""
+        events: list[dict[str, Any]] = []
+        for e in self.events:
+            if e.arrive is not None:
+                events.append({"t": e.t, "arrive": _selector_json(e.arrive)})
+            else:
+                events.append({"t": e.t, "switch": str(e.switch)})
+        return {"formation": str(self.formation), "base": self.base, "events": events}
+
+
+def _selector_json(sel: Selector) -> Any:
+    return {"side": sel.side, "index": sel.index} if sel.name == "side" else sel.name
+
+
+def _selector_name(sel: Selector) -> str:
+    return f"{sel.side[0].upper()}{sel.index}" if sel.name == "side" else sel.name
+
+
+def make_case(formation: Any, base: Any = 1, events: Sequence[Any] = ()) -> Case:
+    """A case from scenario-like values, validated (ValueError naming the bad value)."""
+    shape = parse_formation(formation)
+    check_number(base, "base", minimum=1, integer=True)
+    parsed = parse_events(list(events))
+    for e in parsed:
+        if e.fail is not None or e.leave is not None:
+            raise ValueError("events: fail and leave are not explored yet; allowed: arrive, switch")
+    check_switch_sequence(shape, parsed)
+    if not any(e.arrive is not None for e in parsed) and not any(e.switch for e in parsed):
+        raise ValueError("events: nothing to explore; give at least one arrive or switch")
+    return Case(shape, int(base), tuple(parsed))
+
+
+def parse_arrival(spec: str, where: str = "--arrive") -> dict[str, Any]:
+    """An arrival flag ``MEMBER[@T]``: MEMBER is leader, left_end, right_end, random, Lk or Rk."""
+    name, _, t = spec.partition("@")
+    time = 0.0
+    if t:
+        try:
+            time = float(t)
+        except ValueError:
+            raise ValueError(f"{where} {spec!r}: time {t!r} is not a number") from None
+    who: Any = name
+    if len(name) >= 2 and name[0] in "LR" and name[1:].isdigit():
+        who = {"side": "left" if name[0] == "L" else "right", "index": int(name[1:])}
+    parse_selector(who, f"{where} {spec!r}")
+    return {"t": time, "arrive": who}
+
+
+def read_verify_scenario(path: Path) -> tuple[Case, dict[str, Any]]:
+    """A verify scenario file: the case and the whole JSON object."""
+    where = f"scenario {str(path)!r}"
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ValueError(f"{where}: cannot read ({exc.strerror})") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{where}: not valid JSON ({exc})") from None
+    if not isinstance(data, Mapping):
+        raise ValueError(f"{where}: expected a JSON object with formation and events")
+    unknown = sorted(set(data) - set(VERIFY_KEYS))
+    if unknown:
+        raise ValueError(f"{where}: unknown key {unknown[0]!r}; allowed: {', '.join(VERIFY_KEYS)}")
+    if "events" not in data:
+        raise ValueError(f"{where}: missing key 'events' (a list of arrive and switch events)")
+    try:
+        case = make_case(data.get("formation", "wedge"), data.get("base", 1), data["events"])
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
+    return case, dict(data)

@@ -1,0 +1,124 @@
+"""The verify sweep: every concurrent arrival pattern of small formations, with and without a
+switch ordered during the joins."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from functools import cache
+from itertools import combinations_with_replacement, zip_longest
+
+from model.state import Formation
+from model.verify.case import Case, make_case
+from model.verify.world import base_model
+
+SHAPES = tuple(Formation)
+SWITCHES = tuple((a, b) for a in SHAPES for b in SHAPES if a is not b)
+SWITCH_AT = 1.0  # after the arrivals at t = 0: in every order relative to their deliveries
+
+
+@cache
+def member_names(shape: Formation, base: int) -> tuple[str, ...]:
+    """The members of the base formation by slot: leader, L1.., R1.. (what arrivals meet)."""
+    model = base_model(Case(shape, base))
+    names = ["leader"]
+    for side, letter in (("left", "L"), ("right", "R")):
+        current, k = model.leader_agent.neighbour(side), 0
+        while current is not None:
+            k += 1
+            names.append(f"{letter}{k}")
+            current = current.neighbour(side)
+    return tuple(names)
+
+
+def _selector(name: str) -> object:
+    if name == "leader":
+        return "leader"
+    return {"side": "left" if name[0] == "L" else "right", "index": int(name[1:])}
+
+
+def pattern_case(
+    shape: Formation, base: int, targets: tuple[str, ...], switch: Formation | None = None
+) -> Case:
+    """Arrivals at t = 0 meeting these members of a base formation, then maybe a switch."""
+    events: list[dict] = [{"t": 0.0, "arrive": _selector(t)} for t in targets]
+    if switch is not None:
+        events.append({"t": SWITCH_AT, "switch": str(switch)})
+    return make_case(shape, base, events)
+
+
+def patterns(shape: Formation, total: int, max_arrivals: int = 4) -> Iterator[Case]:
+    """Every pattern of concurrent arrivals bringing a formation of this shape to ``total``."""
+    for base in range(max(1, total - max_arrivals), total):
+        names = member_names(shape, base)
+        for targets in combinations_with_replacement(names, total - base):
+            yield pattern_case(shape, base, targets)
+
+
+def with_switch(case: Case, target: Formation) -> Case:
+    """The case with one switch ordered during its joins."""
+    events = [*case.to_json()["events"], {"t": SWITCH_AT, "switch": str(target)}]
+    return make_case(case.formation, case.base, events)
+
+
+CASE_LIMIT = 60.0  # seconds per case in the full sweep
+SECTION_BUDGET = 600.0  # seconds per large section: "as far as the search gets in 10 minutes"
+
+
+@dataclass(frozen=True)
+class Section:
+    """A titled group of cases, with a time limit per case and a budget for the whole group."""
+
+    title: str
+    cases: tuple[Case, ...]
+    case_limit: float | None = None
+    budget: float | None = None
+
+
+def _round_robin(lists: list[list[Case]]) -> tuple[Case, ...]:
+    """One case of each list in turn, so that a budget cut leaves every list a share."""
+    out = [c for group in zip_longest(*lists) for c in group if c is not None]
+    return tuple(out)
+
+
+def sweep(name: str) -> list[Section]:
+    """The sections of a sweep: ``small`` runs in the test command, ``full`` is the record."""
+    small = [
+        Section(
+            "Concurrent joins, up to 4 agents",
+            tuple(c for s in SHAPES for n in (2, 3, 4) for c in patterns(s, n)),
+        ),
+        Section(
+            "One switch during the joins, up to 3 agents",
+            tuple(with_switch(c, b) for a, b in SWITCHES for n in (2, 3) for c in patterns(a, n)),
+        ),
+    ]
+    if name == "small":
+        return small
+    if name == "full":
+        return [
+            *small,
+            Section(
+                "Concurrent joins, 5 agents",
+                tuple(c for s in SHAPES for c in patterns(s, 5)),
+                CASE_LIMIT,
+            ),
+            Section(
+                "One switch during the joins, 4 agents",
+                tuple(with_switch(c, b) for a, b in SWITCHES for c in patterns(a, 4)),
+                CASE_LIMIT,
+            ),
+            Section(
+                "One switch during the joins, 5 agents",
+                _round_robin([[with_switch(c, b) for c in patterns(a, 5)] for a, b in SWITCHES]),
+                CASE_LIMIT,
+                SECTION_BUDGET,
+            ),
+            Section(
+                "Concurrent joins, 6 agents",
+                _round_robin([list(patterns(s, 6)) for s in SHAPES]),
+                CASE_LIMIT,
+                SECTION_BUDGET,
+            ),
+        ]
+    raise ValueError(f"--sweep {name!r}: expected one of small, full")

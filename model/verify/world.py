@@ -1,0 +1,351 @@
+"""One explored system: a real model whose deliveries are chosen, saved and restored per state."""
+
+from __future__ import annotations
+
+import hashlib
+from collections import Counter, defaultdict, deque
+from collections.abc import Iterator
+from dataclasses import dataclass
+from itertools import product
+from typing import Any
+
+import numpy as np
+
+from model.agents import FormationAgent
+from model.messages import Message, Payload
+from model.model import FormationModel
+from model.network import Network
+from model.state import (
+    NOT_MESSAGES,
+    Alignment,
+    Balance,
+    Formation,
+    NeighbourRole,
+    Role,
+    Signal,
+    Status,
+)
+from model.verify.case import Case
+
+#: Agent fields that are not protocol state: motion, and the accounting that never feeds back.
+NOT_STATE = frozenset(
+    {"model", "unique_id", "world_pos", "heading", "detour", "_motion_from", "_motion_start"}
+    | {"motion_end", "join_index", "met", "arrival_time", "last_counted_join", "switch_cause"}
+)
+#: Model fields saved and restored with each state (the leader and the join account).
+MODEL_FIELDS = (
+    "members",
+    "leader_agent",
+    "joins",
+    "balance_maneuvers",
+    "leader_reassignments",
+    "joins_left",
+    "joins_right",
+    "switch_orders",
+    "switches",
+    "_pending_orders",
+    "_ordered_formation",
+    "_arrivals_made",
+)
+#: Of those, the ones that are protocol state (the rest is accounting).
+MODEL_STATE = ("leader_agent", "_pending_orders")
+BASE_INTERVAL = 20.0  # the base formation's joins, one at a time, well apart
+
+#: A transition: ("deliver", sender id, receiver id) or ("event", group, chosen member ids).
+Transition = tuple
+
+
+class FifoNetwork(Network):
+    """Per-link FIFO channels holding every message in flight; the explorer delivers them."""
+
+    def __init__(self, model: FormationModel) -> None:
+        super().__init__(model, lambda: 0.0, lambda m: None, lambda: None)
+        self.links: dict[tuple[int, int], tuple[Message, ...]] = {}
+
+    @property
+    def idle(self) -> bool:
+        """True when no message is in flight."""
+        return not self.links
+
+    def in_flight(self) -> list[tuple[Message, float]]:
+        """Every message in flight (no delivery time: deliveries are untimed)."""
+        return [(m, 0.0) for queue in self.links.values() for m in queue]
+
+    def send(self, message: Message) -> None:
+        """Append the message to its link's channel and count it."""
+        sender = -1 if message.sender is None else message.sender.unique_id
+        key = (sender, message.receiver.unique_id)
+        self.links[key] = (*self.links.get(key, ()), message)
+        if message.signal not in NOT_MESSAGES:
+            self.total += 1
+            self.signal_counts[str(message.signal)] += 1
+            self.cause_counts[message.cause] += 1
+            self.receiver_counts[message.receiver.unique_id] += 1
+
+    def pop(self, link: tuple[int, int]) -> Message:
+        """Take the oldest message of a link."""
+        queue = self.links[link]
+        if len(queue) == 1:
+            del self.links[link]
+        else:
+            self.links[link] = queue[1:]
+        return queue[0]
+
+
+MUTABLE = frozenset({list, dict, set, Counter, deque, defaultdict})
+
+
+def _copied(value: Any) -> Any:
+    """A container copied one level (its items are shared); anything else as it is."""
+    return value.copy() if type(value) in MUTABLE else value
+
+
+@dataclass(frozen=True)
+class Saved:
+    """Everything a state restores: the agents, the model's account, the channels."""
+
+    agents: tuple[dict[str, Any], ...]
+    model: dict[str, Any]
+    links: dict[tuple[int, int], tuple[Message, ...]]
+    tallies: tuple
+    next_group: int
+
+
+def base_model(case: Case) -> FormationModel:
+    """The case's formation of ``base`` members at rest, assembled by joins at the leader."""
+    events = [{"t": BASE_INTERVAL * k, "arrive": "leader"} for k in range(1, case.base)]
+    model = FormationModel(formation=str(case.formation), events=events, rng=0)
+    model.run_to_rest()
+    return model
+
+
+class World:
+    """A model, its newcomers and its channels; transitions are applied to it in place."""
+
+    def __init__(self, case: Case) -> None:
+        self.case = case
+        self.groups = case.groups
+        self.model = model = base_model(case)
+        origin = np.zeros(2)
+        # The newcomers exist from the start, free: an arrival is their discovery of a member.
+        self.newcomers: list[list[FormationAgent]] = [
+            [FormationAgent(model, origin) for e in group if e.arrive is not None]
+            for group in self.groups
+        ]
+        self.network = FifoNetwork(model)
+        model.network = self.network
+        self.agents: tuple[FormationAgent, ...] = tuple(sorted(model.agents, key=_uid))
+        self.by_id = {a.unique_id: a for a in self.agents}
+        self.fields = tuple(k for k in vars(self.agents[0]) if k not in NOT_STATE)
+        self.next_group = 0
+
+    # --- saving and restoring ------------------------------------------------------------
+    def save(self) -> Saved:
+        """The current state, to restore later."""
+        model, net = self.model, self.network
+        return Saved(
+            agents=tuple({k: _copied(v) for k, v in vars(a).items()} for a in self.agents),
+            model={k: _model_copy(k, getattr(model, k)) for k in MODEL_FIELDS},
+            links=dict(net.links),
+            tallies=(
+                net.total,
+                dict(net.signal_counts),
+                dict(net.cause_counts),
+                dict(net.receiver_counts),
+                dict(model.controller.fired_counts),
+            ),
+            next_group=self.next_group,
+        )
+
+    def restore(self, saved: Saved) -> None:
+        """Go back to a saved state (it can be restored again)."""
+        for agent, fields in zip(self.agents, saved.agents, strict=True):
+            vars(agent).update({k: _copied(v) for k, v in fields.items()})
+        model, net = self.model, self.network
+        for k, v in saved.model.items():
+            setattr(model, k, _model_copy(k, v))
+        net.links = dict(saved.links)
+        total, signals, causes, receivers, fired = saved.tallies
+        net.total = total
+        for counter, values in (
+            (net.signal_counts, signals),
+            (net.cause_counts, causes),
+            (net.receiver_counts, receivers),
+            (model.controller.fired_counts, fired),
+        ):
+            counter.clear()
+            counter.update(values)
+        self.next_group = saved.next_group
+
+    # --- transitions ----------------------------------------------------------------------
+    def enabled(self) -> list[Transition]:
+        """Every transition enabled now: each link's oldest message, and the next event group."""
+        out: list[Transition] = [("deliver", s, r) for s, r in sorted(self.network.links)]
+        return self.event_transitions() + out
+
+    def event_transitions(self) -> list[Transition]:
+        """The next group of scripted events, once per choice of the members ``random`` meets."""
+        if self.next_group >= len(self.groups):
+            return []
+        group = self.groups[self.next_group]
+        randoms = sum(1 for e in group if e.arrive is not None and e.arrive.name == "random")
+        ids = sorted(a.unique_id for a in self.model.members)
+        return [("event", self.next_group, choice) for choice in product(ids, repeat=randoms)]
+
+    def apply(self, transition: Transition) -> list[str]:
+        """Take a transition; what happened, for a trace (ProtocolError on a gap)."""
+        model = self.model
+        if transition[0] == "deliver":
+            _, s, r = transition
+            msg = self.network.pop((s, r))
+            model.controller.deliver(msg)
+            model._after_batch()
+            return [f"deliver {msg.signal} {s}->{r}"]
+        _, g, choice = transition
+        if g != self.next_group:
+            raise ValueError(f"event group {g} is not next (next is {self.next_group})")
+        self.next_group += 1
+        done, picks, newcomers = [], iter(choice), iter(self.newcomers[g])
+        for event in self.groups[g]:
+            if event.arrive is not None:
+                if event.arrive.name == "random":
+                    member = self.by_id[next(picks)]
+                else:
+                    member = model.resolve(event.arrive)
+                agent = next(newcomers)
+                model.discover(agent, member)
+                done.append(f"arrive {agent.unique_id} meets {member.unique_id}")
+            else:
+                model.order_switch(str(event.switch))
+                done.append(f"switch order {event.switch}")
+        return done
+
+    # --- reading the state ---------------------------------------------------------------
+    def link_loads(self) -> Iterator[int]:
+        """The number of messages in flight on each busy link."""
+        return (len(q) for q in self.network.links.values())
+
+    def key(self) -> bytes:
+        """A canonical hash of the protocol state, the same for states equal up to agent names."""
+        return self.labelled_key()[0]
+
+    def labelled_key(self) -> tuple[bytes, dict[int, int]]:
+        """The canonical hash and the labelling (agent id -> canonical label) it was taken in.
+
+        Two states with the same hash are the same up to the renaming that maps one's labels
+        onto the other's: a transition named by labels means the same in both.
+        """
+        order = self._canonical_order()
+        label = {a.unique_id: i for i, a in enumerate(order)}
+        agents = tuple(self._encode_agent(a, label) for a in order)
+        links = tuple(
+            sorted(
+                (label[s] if s >= 0 else -1, label[r], tuple(_message(m, label) for m in q))
+                for (s, r), q in self.network.links.items()
+            )
+        )
+        model = tuple(_encode(getattr(self.model, k), label) for k in MODEL_STATE)
+        text = repr((agents, links, model, self.next_group))
+        return hashlib.blake2b(text.encode(), digest_size=16).digest(), label
+
+    @staticmethod
+    def _local(agent: FormationAgent) -> str:
+        """A cheap signature of the agent's own state (the first sort key; any choice is sound)."""
+        offset = agent._offset
+        return repr(
+            (
+                agent.F._value_,
+                agent.R._value_,
+                agent.SF._value_,
+                agent.A._value_,
+                agent.RN._value_,
+                agent.B._value_,
+                None if offset is None else tuple(offset),
+                agent.held,
+                agent.switching,
+                agent.pending_side,
+                len(agent.deferred),
+                agent.busy_with is None,
+                agent.left_n is None,
+                agent.right_n is None,
+            )
+        )
+
+    def _canonical_order(self) -> list[FormationAgent]:
+        """Agents sorted by their own state, then by their neighbours' and their mail's."""
+        local = {a.unique_id: self._local(a) for a in self.agents}
+        mail: dict[int, list[str]] = {a.unique_id: [] for a in self.agents}
+        for (s, r), queue in self.network.links.items():
+            for m in queue:
+                if s >= 0:
+                    mail[s].append(f">{m.signal}:{local[r]}")
+                    mail[r].append(f"<{m.signal}:{local[s]}")
+        refined = {}
+        for a in self.agents:
+            nb = [local[n.unique_id] if n is not None else "" for n in (a.left_n, a.right_n)]
+            refined[a.unique_id] = (local[a.unique_id], nb, sorted(mail[a.unique_id]))
+        return sorted(self.agents, key=lambda a: (refined[a.unique_id], a.unique_id))
+
+    def _encode_agent(self, agent: FormationAgent, label: dict[int, int]) -> tuple:
+        return tuple(_encode(getattr(agent, k), label) for k in self.fields)
+
+
+def independent(t: Transition, u: Transition) -> bool:
+    """Deliveries to different receivers commute and never disable each other; events do not."""
+    return t[0] == "deliver" and u[0] == "deliver" and t[2] != u[2]
+
+
+def relabel(t: Transition, mapping: dict[int, int]) -> Transition:
+    """A delivery with its agents renamed (events have no agents to rename)."""
+    if t[0] == "deliver":
+        return ("deliver", mapping.get(t[1], t[1]), mapping[t[2]])
+    return ("event", t[1], tuple(mapping[m] for m in t[2]))
+
+
+def _uid(agent: FormationAgent) -> int:
+    return agent.unique_id
+
+
+def _model_copy(name: str, value: Any) -> Any:
+    if name == "joins":
+        return {k: dict(v) for k, v in value.items()}
+    return _copied(value)
+
+
+PAYLOAD_FIELDS = Payload.__slots__
+
+
+def _message(msg: Message, label: dict[int, int]) -> tuple:
+    """A message without its accounting (cause, send time)."""
+    return (
+        str(msg.signal),
+        _encode(msg.sender, label),
+        _encode(msg.receiver, label),
+        tuple(_encode(getattr(msg.payload, k), label) for k in PAYLOAD_FIELDS),
+    )
+
+
+def _encode(value: Any, label: dict[int, int]) -> Any:
+    """A value with agents replaced by their canonical labels."""
+    kind = type(value)
+    if kind in SCALARS:
+        return value
+    if kind in ENUMS:
+        return value._value_
+    if kind is FormationAgent:
+        return label[value.unique_id]
+    if kind is Message:
+        return _message(value, label)
+    if kind in SEQUENCES:
+        return tuple(_encode(v, label) for v in value)
+    if kind in MAPPINGS:
+        return tuple(sorted((str(k), _encode(v, label)) for k, v in value.items()))
+    if isinstance(value, np.ndarray):
+        return tuple(value.tolist())
+    return value
+
+
+SCALARS = frozenset({int, float, bool, str, type(None)})
+ENUMS = frozenset({Formation, Role, Status, Alignment, NeighbourRole, Balance, Signal})
+SEQUENCES = frozenset({list, tuple, deque})
+MAPPINGS = frozenset({dict, Counter, defaultdict})

@@ -1,0 +1,249 @@
+"""``python -m model verify``: every delivery order of small formations, and the checker's teeth.
+
+The small sweep runs here and must reproduce its rows of docs/verification.md; a deliberately
+broken rule row, swapped in only inside a test, must be caught with a counterexample that
+``python -m model run --scenario`` replays.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import pytest
+
+from model import cli, compiled
+from model.rules import TABLE, rows_for
+from model.state import Formation
+from model.verify import docs
+from model.verify.cases import pattern_case, sweep
+from model.verify.explore import explore
+from model.verify.properties import verdicts
+from model.verify.world import World, independent
+from tests.conftest import ROOT, run_cli
+
+DOC = ROOT / "docs" / "verification.md"
+
+
+def _status(result) -> dict[str, str]:
+    return {v.name: v.status for v in verdicts(result)}
+
+
+@pytest.fixture(scope="module")
+def small_record() -> docs.Record:
+    return docs.run_sweep("small", None, None)
+
+
+def test_every_property_holds_in_every_small_case(small_record):
+    for section in small_record.sections:
+        for result in section.results:
+            assert result.complete, result.case.name()
+            assert set(_status(result).values()) == {"holds"}, (
+                result.case.name(),
+                verdicts(result),
+            )
+            assert result.terminals, result.case.name()
+
+
+def test_the_small_sweep_reproduces_its_rows_in_the_docs(small_record):
+    text = DOC.read_text(encoding="utf-8")
+    documented = {docs.without_time(line) for line in text.splitlines() if line.startswith("| ")}
+    for section in small_record.sections:
+        assert f"### {section.section.title}" in text
+        for result in section.results:
+            row = docs.without_time(docs.row(result))
+            assert row in documented, f"{row}: run python -m model verify --sweep full ..."
+
+
+CROSS = [
+    pattern_case(Formation.WEDGE, 2, ("leader", "R1")),
+    pattern_case(Formation.LINE, 1, ("leader", "leader", "leader")),
+    pattern_case(Formation.COLUMN, 2, ("leader", "leader"), Formation.LINE),
+    pattern_case(Formation.WEDGE, 1, ("leader", "leader"), Formation.COLUMN),
+    pattern_case(Formation.COLUMN, 3, ("L1", "R1")),
+]
+
+
+@pytest.mark.parametrize("case", CROSS, ids=lambda c: c.name())
+def test_the_reduced_search_agrees_with_the_plain_one(case):
+    plain, reduced = explore(case, reduced=False), explore(case, reduced=True)
+    assert docs.same(plain, reduced), docs.cross_check_line(plain, reduced)
+    assert reduced.executed <= plain.executed
+
+
+def test_deliveries_to_different_receivers_commute():
+    """The independence the sleep sets rely on, checked on every state of a small case."""
+    case = pattern_case(Formation.WEDGE, 3, ("leader", "L1"))
+    world = World(case)
+    frontier, seen, checked = [world.save()], {world.key()}, 0
+    while frontier and checked < 400:
+        state = frontier.pop()
+        world.restore(state)
+        enabled = world.enabled()
+        for a in enabled:
+            for b in enabled:
+                if a < b and independent(a, b):
+                    keys = []
+                    for first, second in ((a, b), (b, a)):
+                        world.restore(state)
+                        world.apply(first)
+                        assert second in world.enabled()
+                        world.apply(second)
+                        keys.append(world.key())
+                    assert keys[0] == keys[1], (a, b)
+                    checked += 1
+        for t in enabled:
+            world.restore(state)
+            world.apply(t)
+            if world.key() not in seen:
+                seen.add(world.key())
+                frontier.append(world.save())
+    assert checked > 50
+
+
+def _swap_row(monkeypatch, label: str, **changes) -> None:
+    """Replace one row of the compiled table by a changed copy, for this test only."""
+    old = next(r for r in TABLE if r.label == label)
+    new = dataclasses.replace(old, **changes)
+    monkeypatch.setitem(compiled.COMPILED, id(new), compiled.compile_rule(new))
+    for sig in old.signals:
+        rows = tuple(new if r is old else r for r in rows_for(sig))
+        monkeypatch.setitem(compiled.SELECT_ALL, sig, compiled.compile_selector(rows))
+        unblocked = tuple(r for r in rows if "DEFER" not in r.actions)
+        monkeypatch.setitem(compiled.SELECT_UNBLOCKED, sig, compiled.compile_selector(unblocked))
+
+
+def _verify(tmp_path: Path, *flags: str) -> tuple[int, str, Path]:
+    trace = tmp_path / "counterexample.json"
+    args = cli.build_parser().parse_args(["verify", *flags, "--quiet", "--save-trace", str(trace)])
+    from model.verify.cli import cmd_verify
+
+    return cmd_verify(args), str(trace), trace
+
+
+def test_a_leader_that_stops_counting_is_caught_and_replayed(monkeypatch, tmp_path, capsys):
+    # Row j without COUNT: the leader never learns of right joins, so it never balances.
+    _swap_row(monkeypatch, "j", actions=("F", "RNSA", "CROSS"))
+    code, _, trace = _verify(tmp_path, "--arrive", "leader", "--arrive", "leader")
+    out = capsys.readouterr().out
+    assert code == 1
+    assert "valid rest        FAILS" in out and "differ by more than one" in out
+    assert "counterexample for 'valid rest'" in out
+    saved = json.loads(trace.read_text())
+    assert saved["delivery_order"] and saved["events"]
+    # The user's replay command runs the forced order and shows the broken formation.
+    assert cli.main(["run", "--scenario", str(trace)]) == 1
+    replay = capsys.readouterr().out
+    assert "0 left and 2 right followers differ by more than one" in replay
+    assert "deliver L-forward" in replay
+
+
+def test_a_missing_row_is_a_gap_with_its_trace(monkeypatch, tmp_path, capsys):
+    # Row s answering only in a line: an R-move reaching a wedge follower has no row.
+    _swap_row(monkeypatch, "s", when={**TABLE[0].when, "SF": "in_formation", "F": "line"})
+    code, _, trace = _verify(tmp_path, "--base", "2", "--arrive", "leader")
+    out = capsys.readouterr().out
+    assert code == 1
+    assert "no gap            FAILS" in out and "no rule for R-move" in out
+    assert "<- fails here" in out
+    assert cli.main(["run", "--scenario", str(trace)]) == 1
+    assert "gap in the rules: no rule for R-move" in capsys.readouterr().out
+
+
+def test_without_the_broken_row_the_same_case_holds(capsys, tmp_path):
+    code, _, trace = _verify(tmp_path, "--arrive", "leader", "--arrive", "leader")
+    assert code == 0
+    assert not trace.exists()
+    out = capsys.readouterr().out
+    assert out.count(" holds ") == 5 and "confluent" in out
+
+
+def test_the_documented_command_prints_the_summary():
+    done = run_cli(
+        "verify",
+        "--formation",
+        "line",
+        "--base",
+        "2",
+        "--arrive",
+        "leader",
+        "--arrive",
+        "R1",
+        "--switch",
+        "wedge@1",
+        "--cross-check",
+    )
+    assert done.returncode == 0, done.stderr
+    assert "plain and reduced searches agree" in done.stdout
+    assert "case        line 2+[leader,R1] ->wedge: 4 agents" in done.stdout
+    for name in ("no gap", "no deadlock", "no livelock", "bounded channels", "valid rest"):
+        assert f"{name:<17} holds" in done.stdout
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--arrive", "nobody"], "--arrive 'nobody'"),
+        (["--base", "0", "--arrive", "leader"], "base 0: expected an integer >= 1"),
+        (["--switch", "wedge@1"], "already 'wedge'"),
+        (["--arrive", "leader", "--max-states", "0"], "--max-states 0"),
+        (["--sweep", "small", "--arrive", "leader"], "--sweep cannot be used"),
+        (["--write-docs", "x.md", "--arrive", "leader"], "--write-docs needs --sweep or --net"),
+        (["--scenario", "no/such.json"], "cannot read"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(flags, message, capsys):
+    assert cli.main(["verify", *flags]) == 2
+    err = capsys.readouterr().err
+    assert message in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_a_scenario_file_is_explored(tmp_path, capsys):
+    scenario = tmp_path / "case.json"
+    scenario.write_text(
+        json.dumps(
+            {
+                "formation": "column",
+                "base": 2,
+                "events": [
+                    {"t": 0, "arrive": "leader"},
+                    {"t": 0, "arrive": {"side": "right", "index": 1}},
+                    {"t": 5, "switch": "wedge"},
+                ],
+            }
+        )
+    )
+    assert cli.main(["verify", "--scenario", str(scenario), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "case        column 2+[leader,R1] ->wedge: 4 agents" in out
+    assert "valid rest        holds" in out
+
+
+def test_a_forced_order_that_does_not_apply_is_refused(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text(
+        json.dumps(
+            {
+                "formation": "wedge",
+                "events": [{"t": 0, "arrive": "leader"}],
+                "delivery_order": [["deliver", 7, 0]],
+            }
+        )
+    )
+    done = run_cli("run", "--scenario", bad)
+    assert done.returncode == 2
+    assert "delivery_order[0] ['deliver', 7, 0]: not possible here" in done.stderr
+
+
+def test_the_sweeps_are_named():
+    assert [s.title for s in sweep("small")] == [
+        "Concurrent joins, up to 4 agents",
+        "One switch during the joins, up to 3 agents",
+    ]
+    full = sweep("full")
+    assert len(full) == 6 and full[:2] == sweep("small")
+    # the six switches, each during the joins of every 3-agent pattern of its first shape
+    switched = {(c.formation, c.events[-1].switch) for c in full[1].cases}
+    assert len(switched) == 6
