@@ -77,7 +77,7 @@ def test_deliveries_to_different_receivers_commute():
     case = pattern_case(Formation.WEDGE, 3, ("leader", "L1"))
     world = World(case)
     frontier, seen, checked = [world.save()], {world.key()}, 0
-    while frontier and checked < 400:
+    while frontier:
         state = frontier.pop()
         world.restore(state)
         enabled = world.enabled()
@@ -99,6 +99,7 @@ def test_deliveries_to_different_receivers_commute():
             if world.key() not in seen:
                 seen.add(world.key())
                 frontier.append(world.save())
+    assert len(seen) == explore(case).states  # every reachable state was checked
     assert checked > 50
 
 
