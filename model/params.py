@@ -194,10 +194,10 @@ KEYWORDS: tuple[Keyword, ...] = (
 )  # fmt: skip
 BY_NAME: dict[str, Keyword] = {k.name: k for k in KEYWORDS}
 DEFAULTS: dict[str, Any] = {k.name: k.default for k in KEYWORDS}
-#: What a scenario file may hold: the keywords it may set, and its own description.
-SCENARIO_KEYS: tuple[str, ...] = (
-    *(k.name for k in KEYWORDS if k.in_scenario),
-    "description",
+#: What a scenario file may hold, in alphabetical order: the keywords it may set, and its own
+#: description.
+SCENARIO_KEYS: tuple[str, ...] = tuple(
+    sorted([*(k.name for k in KEYWORDS if k.in_scenario), "description"])
 )
 
 
