@@ -26,6 +26,7 @@ def record_deliveries(model: FormationModel) -> list[tuple[float, float, int, in
         deliver(msg)
 
     network.send, network._deliver = sending, delivering
+    model.controller.send = sending  # the rules send through the controller's own reference
     return log
 
 
