@@ -1,4 +1,8 @@
-"""Drawing a snapshot: agents coloured by role, neighbour links, the heading."""
+"""Drawing a snapshot: agents coloured by role, neighbour links, the heading.
+
+Everything is drawn on `matplotlib.figure.Figure` objects: importing this module or writing a
+picture never chooses a backend nor touches pyplot's figures (a notebook keeps its own).
+"""
 
 from __future__ import annotations
 
@@ -8,11 +12,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Rectangle
 
@@ -106,7 +107,7 @@ def legend_handles() -> list[Line2D]:
     return handles
 
 
-def save_figure(fig: plt.Figure, path: Path) -> None:
+def save_figure(fig: Figure, path: Path) -> None:
     """Write a figure atomically: a temporary file renamed into place."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(suffix=path.suffix, dir=path.parent)
@@ -117,14 +118,14 @@ def save_figure(fig: plt.Figure, path: Path) -> None:
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
-        plt.close(fig)
 
 
 def draw_panels(
     snapshots: Sequence[tuple[str, dict[str, Any]]], path: Path, suptitle: str | None = None
 ) -> None:
     """Draw snapshots side by side with one legend and write the picture."""
-    fig, axes = plt.subplots(1, len(snapshots), figsize=(4.6 * len(snapshots), 4.8), squeeze=False)
+    fig = Figure(figsize=(4.6 * len(snapshots), 4.8))
+    axes = fig.subplots(1, len(snapshots), squeeze=False)
     for ax, (title, snap) in zip(axes[0], snapshots, strict=True):
         draw_formation(ax, snap, title)
     fig.legend(handles=legend_handles(), loc="lower center", ncol=6, frameon=False)
