@@ -1,6 +1,15 @@
 """Analysis of sweep results: tidy frames, growth fits, the report and its verdict."""
 
-from analysis.fits import growth_class, linear_or_quadratic, power_law, straight_line
+from analysis.fits import compare_laws, power_law, straight_line
 from analysis.load import Results, load
+from analysis.rule import at_most_linear, classify
 
-__all__ = ["Results", "growth_class", "linear_or_quadratic", "load", "power_law", "straight_line"]
+__all__ = [
+    "Results",
+    "at_most_linear",
+    "classify",
+    "compare_laws",
+    "load",
+    "power_law",
+    "straight_line",
+]
