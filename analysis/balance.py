@@ -38,6 +38,13 @@ def closed_form(formation: str, arrival: str, n: int) -> int | None:
     return None
 
 
+def leading_exponent(formation: str, arrival: str) -> float | None:
+    """The power of n in the closed form's leading term (None: no closed form, or always 0)."""
+    if formation == "column" or (arrival not in ONE_SIDED and arrival != "alternate_ends"):
+        return None
+    return 1.0 if arrival in ONE_SIDED else 0.0
+
+
 def formula(formation: str, arrival: str) -> str | None:
     """The closed form in words."""
     if formation == "column":
@@ -95,6 +102,7 @@ def per_policy(fits: pd.DataFrame, checks: pd.DataFrame) -> pd.DataFrame:
                 "high": worst["high"],
                 "interval": worst["interval"],
                 "growth": worst["growth"],
+                "growth from": worst["growth from"],
             }
         )
     return pd.DataFrame(rows)

@@ -8,9 +8,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from analysis import balance
 from analysis.fits import compare_laws, power_law, straight_line
 from analysis.load import Results
-from analysis.rule import classify
+from analysis.rule import CLASSES, classify, fastest
 
 #: The quantities whose growth with n is fitted: column, title, unit.
 QUANTITIES = (
@@ -119,8 +120,13 @@ def fit_growth(results: Results, seed: int = 0) -> pd.DataFrame:
     """Power-law fits of every quantity, per formation and policy, of the collapsed results.
 
     Columns: the main fit over n >= main_start (exponent, its interval and what the interval is
-    over, the growth class), and the exponent over each window n >= w as `k(n>=w)`.
+    over), the growth class and whether it comes from the fit or from a closed form that
+    matches every run, and the exponent over each window n >= w as `k(n>=w)`.
     """
+    checks = balance.check_closed_forms(results)
+    exact = set()
+    if len(checks):
+        exact = {(f, p) for f, p, ok in checks[["formation", "arrival", "all match"]].values if ok}
     results = collapse(results)
     start = main_start(results.runs)
     starts = window_starts(results.runs)
@@ -130,6 +136,10 @@ def fit_growth(results: Results, seed: int = 0) -> pd.DataFrame:
             fit = _fit(part, column, start, seed)
             if fit is None:
                 continue
+            grown, source = fit.growth, "fit"
+            leading = balance.leading_exponent(formation, policy)
+            if column in balance.COUNTS and leading is not None and (formation, policy) in exact:
+                grown, source = classify(leading), "closed form"
             row = {
                 "quantity": column,
                 "title": title,
@@ -139,7 +149,8 @@ def fit_growth(results: Results, seed: int = 0) -> pd.DataFrame:
                 "low": fit.low,
                 "high": fit.high,
                 "interval": fit.interval,
-                "growth": fit.growth,
+                "growth": grown,
+                "growth from": source,
                 "r2": fit.r2,
                 "points": fit.points,
             }
@@ -157,20 +168,19 @@ def window_columns(fits: pd.DataFrame) -> list[str]:
 
 def summarize(fits: pd.DataFrame) -> pd.DataFrame:
     """Per quantity: the exponents' range over the groups, at the main fit and each window, and
-    the growth of the fastest-growing group (the worst case, which the verdict judges)."""
+    the fastest growth of any group (the worst case, which the verdict judges)."""
     rows = []
     for column, title, _ in QUANTITIES:
         part = fits[fits["quantity"] == column]
         if part.empty:
             continue
-        worst = part.loc[part["exponent"].idxmax()]
         row = {
             "quantity": title,
             "groups": len(part),
             "k lowest": part["exponent"].min(),
             "k highest": part["exponent"].max(),
-            "growth (highest k)": classify(float(worst["exponent"])),
-            "classes": ", ".join(sorted(set(part["growth"]))),
+            "growth (worst case)": fastest(part["growth"]),
+            "classes": ", ".join(sorted(set(part["growth"]), key=CLASSES.index)),
         }
         for w in window_columns(fits):
             row[w] = f"{part[w].min():.2f} to {part[w].max():.2f}"
@@ -179,8 +189,8 @@ def summarize(fits: pd.DataFrame) -> pd.DataFrame:
 
 
 def compare_models(results: Results, fits: pd.DataFrame) -> pd.DataFrame:
-    """Per quantity, for its fastest-growing group: the laws a, a·n and a·n² by Akaike's
-    criterion on the main fit's log-log points, beside the growth the rule names."""
+    """Per quantity, for its group with the highest exponent: the laws a, a·n and a·n² by
+    Akaike's criterion on the main fit's log-log points, beside the growth the rule names."""
     collapsed = collapse(results)
     start = main_start(collapsed.runs)
     rows = []
@@ -205,7 +215,8 @@ def compare_models(results: Results, fits: pd.DataFrame) -> pd.DataFrame:
                 "ΔAIC a·n": choice.delta(1),
                 "ΔAIC a·n²": choice.delta(2),
                 "nearest law": {0: "a", 1: "a·n", 2: "a·n²"}[choice.nearest],
-                "growth (the rule)": classify(float(worst["exponent"])),
+                "growth (the rule)": worst["growth"],
+                "growth from": worst["growth from"],
             }
         )
     return pd.DataFrame(rows)

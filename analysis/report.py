@@ -105,8 +105,8 @@ def build(results: Results, folder: str | Path, out: Path) -> list[Block]:
             "p",
             "Per quantity: the exponent k over n ≥ "
             f"{tables.main_start}, lowest and highest over the formations and arrival policies, "
-            "the growth of the highest (the worst case, which the verdict judges), and k over "
-            "each window n ≥ w, so that one sees where it settles.",
+            "the fastest growth among them (the worst case, which the verdict judges), and k "
+            "over each window n ≥ w, so that one sees where it settles.",
         ),
         Block("table", table=tables.summary.round(3)),
         *_figure(_window_figure(tables), out, "windows", "the exponent against the window"),
@@ -144,7 +144,7 @@ def build(results: Results, folder: str | Path, out: Path) -> list[Block]:
         Block("h2", "The laws a, a·n and a·n² compared"),
         Block(
             "p",
-            "For each quantity's fastest-growing formation and policy, Akaike's criterion of "
+            "For each quantity's formation and policy with the highest k, Akaike's criterion of "
             "y = a, y = a·n and y = a·n² on the main fit's log-log points (ΔAIC: above the "
             "best law). On log axes the criterion always prefers the law whose exponent is "
             "nearest k, so it agrees with the rule: where k lies within the rule's tolerance of "

@@ -5,15 +5,27 @@ from __future__ import annotations
 
 #: How far an exponent may lie from 0, 1 or 2 and still be called constant, linear or quadratic.
 TOLERANCE = 0.1
+#: The growth classes, slowest first.
+CLASSES = (
+    "decreasing",
+    "constant",
+    "sub-linear",
+    "linear",
+    "super-linear",
+    "quadratic",
+    "faster than quadratic",
+)
 #: Growth classes that satisfy the thesis's claim, read as "at most linear".
-AT_MOST_LINEAR = ("decreasing", "constant", "sub-linear", "linear")
+AT_MOST_LINEAR = CLASSES[:4]
 #: The rule in words, as the report states it.
 RULE = (
     "A growth is named from k, the slope of log y against log n over the largest sizes: "
     f"constant, linear or quadratic when k lies within {TOLERANCE:g} of 0, 1 or 2; sub-linear "
     f"between them ({TOLERANCE:g} < k < {1 - TOLERANCE:g}), super-linear "
     f"({1 + TOLERANCE:g} < k < {2 - TOLERANCE:g}), faster than quadratic above "
-    f"{2 + TOLERANCE:g}, decreasing below -{TOLERANCE:g}. The thesis's claim of linear "
+    f"{2 + TOLERANCE:g}, decreasing below -{TOLERANCE:g}. Where a closed form matches every "
+    "run (the balance counts of one-sided and alternating arrivals), the growth is that of its "
+    "leading term, whatever a fit over a few sizes says. The thesis's claim of linear "
     "complexity is read as at most linear: constant, sub-linear and linear growth satisfy it, "
     "super-linear and quadratic growth do not."
 )
@@ -31,6 +43,16 @@ def classify(exponent: float) -> str:
     if exponent < 2.0:
         return "super-linear"
     return "faster than quadratic"
+
+
+def slowest(classes) -> str:
+    """The slowest of some growth classes."""
+    return min(classes, key=CLASSES.index)
+
+
+def fastest(classes) -> str:
+    """The fastest of some growth classes (the worst case)."""
+    return max(classes, key=CLASSES.index)
 
 
 def at_most_linear(growth: str) -> bool:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import pandas as pd
 
 from analysis.growth import TITLES
-from analysis.rule import at_most_linear, classify
+from analysis.rule import at_most_linear, classify, fastest, slowest
 from analysis.tables import Tables
 
 #: The thesis's own sentences about its complexity, and where they stand.
@@ -80,7 +80,7 @@ def _balance_finding(tables: Tables, column: str) -> tuple[str, str] | None:
     part = tables.fits[tables.fits["quantity"] == column]
     if part.empty:
         return None
-    worst = classify(float(part["exponent"].max()))
+    worst = fastest(part["growth"])
     pieces = []
     checks = tables.closed_forms[tables.closed_forms["formation"] != "column"]
     for formula in checks["closed form"].unique():
@@ -90,7 +90,7 @@ def _balance_finding(tables: Tables, column: str) -> tuple[str, str] | None:
         count = tables.results.runs["arrival"].isin(rows["arrival"]) & tables.results.runs[
             "formation"
         ].isin(rows["formation"])
-        growth = classify(float(part[part["arrival"].isin(rows["arrival"])]["exponent"].max()))
+        growth = fastest(part.loc[part["arrival"].isin(rows["arrival"]), "growth"])
         pieces.append(
             f"{formula} for {policies} ({growth}; "
             + (f"exactly, in all {int(count.sum())} runs" if matched else "not in every run")
@@ -125,8 +125,7 @@ def _growth_finding(tables: Tables, column: str) -> tuple[str, str] | None:
     part = tables.fits[tables.fits["quantity"] == column]
     if part.empty:
         return None
-    worst = classify(float(part["exponent"].max()))
-    least = classify(float(part["exponent"].min()))
+    worst, least = fastest(part["growth"]), slowest(part["growth"])
     named = worst if least == worst else f"{least} to {worst}"
     text = (
         f"{TITLES[column].capitalize()}: {_range(part)} over {_groups_phrase(part)} "

@@ -18,7 +18,7 @@ import analysis.report
 from analysis import balance, growth
 from analysis.fits import OVER_N, SEEDS, compare_laws, power_law, straight_line
 from analysis.load import Results, load
-from analysis.rule import at_most_linear, classify
+from analysis.rule import at_most_linear, classify, fastest
 from analysis.tables import compute
 from analysis.verdict import THESIS_CLAIMS, verdict
 from batch import parse_sweep, run_sweep
@@ -188,17 +188,33 @@ def test_every_table_names_each_growth_as_the_verdict_does(results_folder):
     found = verdict(tables)
     summary = tables.summary.set_index("quantity")
     laws = tables.laws.set_index("quantity")
+    fits = tables.fits
     for column, title, _ in growth.QUANTITIES:
-        worst = classify(
-            float(tables.fits.loc[tables.fits["quantity"] == column, "exponent"].max())
-        )
-        assert summary.loc[title, "growth (highest k)"] == worst
-        assert laws.loc[title, "growth (the rule)"] == worst
+        part = fits[fits["quantity"] == column]
+        worst = fastest(part["growth"])
+        assert summary.loc[title, "growth (worst case)"] == worst
+        highest = part.loc[part["exponent"].idxmax()]
+        assert laws.loc[title, "growth (the rule)"] == highest["growth"]
         finding = next(f for f in found.findings if f.startswith(title.capitalize()))
         assert f"{worst}, so the claim" in finding
         assert (title in found.holds) == at_most_linear(worst)
+    by_fit = fits["growth from"] == "fit"
+    assert (fits.loc[by_fit, "growth"] == fits.loc[by_fit, "exponent"].map(classify)).all()
+    exact = fits[~by_fit]
+    assert set(exact["quantity"]) == set(balance.COUNTS)
+    assert set(exact["arrival"]) == {"leader", "alternate_ends"}
+    named = exact["arrival"].map({"leader": "linear", "alternate_ends": "constant"})
+    assert (exact["growth"] == named).all()
+
+
+def test_a_closed_form_names_the_growth_where_a_fit_over_few_sizes_would_not(results_folder):
+    # n = 5 ... 64 one-sided: floor((n-1)/2) fits as a power above 1.1, "super-linear"
+    tables = compute(load(results_folder))
     fits = tables.fits
-    assert (fits["growth"] == fits["exponent"].map(classify)).all()
+    row = fits[(fits["quantity"] == "balance_maneuvers") & (fits["arrival"] == "leader")].iloc[0]
+    assert classify(row["exponent"]) == "super-linear"
+    assert (row["growth"], row["growth from"]) == ("linear", "closed form")
+    assert "balance maneuvers" in verdict(tables).holds
 
 
 def test_the_thesis_sentences_are_quoted_verbatim():
