@@ -58,8 +58,9 @@ COMPLEXITY = [
     new_markdown_cell(
         "## Total messages against n\n\n"
         "Log-log axes, one panel per formation, with guide lines ∝ n and ∝ n². What to see: "
-        "every policy's line runs parallel to the ∝ n² guide, not to the ∝ n one: assembling "
-        "n agents one at a time costs about n²/2 messages in all."
+        "every policy's line is far steeper than the ∝ n guide and runs nearly parallel to the "
+        "∝ n² one, closer the larger n: assembling n agents one at a time costs about n²/2 "
+        "messages in all."
     ),
     new_code_cell(
         "from analysis.growth import TITLES\n"
@@ -78,8 +79,9 @@ COMPLEXITY = [
     ),
     new_markdown_cell(
         "## Each agent's share: messages per agent and the busiest agent's load\n\n"
-        "The same axes, all formations together. What to see: both run parallel to the ∝ n "
-        "guide: the work of each agent, and of the busiest one, grows linearly with n."
+        "The same axes, all formations together. What to see: both follow the slope of the "
+        "∝ n guide (a little flatter at small n), far from the ∝ n² one: the work of each "
+        "agent, and of the busiest one, grows at most linearly with n."
     ),
     new_code_cell(
         "fig, axes = plt.subplots(1, 2, figsize=(11, 4))\n"
