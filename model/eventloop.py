@@ -23,6 +23,8 @@ from mesa.experimental.mesa_signals import ObservableSignals
 from mesa.model import _mesa_logger
 from mesa.time.events import Event, Priority
 
+from model.clock import first_at_or_after, ticks_before
+
 if TYPE_CHECKING:
     from model.model import FormationModel
 
@@ -48,6 +50,7 @@ class EventLoop:
         self.active = False
         self._tick_time = INFINITY
         self._tick_id = 0
+        self.ticks_run = 0  # step ticks actually run (model.steps also counts those skipped)
         from model.model import FormationModel  # (imported by now: it builds this loop)
 
         # A subclass's own step may subscribe to the clock or change the log level.
@@ -97,7 +100,13 @@ class EventLoop:
     def _process(
         self, until: float, horizon: Callable[[], float] | None, deadline: float | None
     ) -> bool:
-        """Run events up to ``until``; with a horizon, go on one time unit at a time as ``run``."""
+        """Run events up to ``until``; with a horizon, go on one time unit at a time as ``run``.
+
+        A tick that follows another with no event between them, before the model's next
+        time-bound change (``FormationModel.idle_until``), sees what that one saw and does
+        nothing: such ticks are counted (``model.steps``) without being run, and with a horizon
+        the time units between such ticks are crossed at once (docs/protocol.md section 3).
+        """
         model = self.model
         network = model.network
         mesa_events = model._event_list._events
@@ -108,6 +117,9 @@ class EventLoop:
         observed = time_is_observed(model)
         log_steps = _mesa_logger.isEnabledFor(logging.INFO)
         user_code = self._user_step_code
+        # Ticks may be skipped only when nothing outside the model watches each one.
+        skippable = interval == 1.0 and not (user_code or observed or log_steps)
+        clean = False  # a tick has run and no event since: the next ticks would repeat it
         while True:
             while mesa_events and mesa_events[0]._canceled:
                 heappop(mesa_events)
@@ -115,6 +127,14 @@ class EventLoop:
             head_time = INFINITY if head is None else head.time
             due = network._event_time
             tick = self._tick_time
+            if clean and skippable and tick <= until:
+                limit = min(head_time, due, model.idle_until())
+                if tick < limit:  # every tick before the next change does nothing: count them
+                    skipped, self._tick_time = ticks_before(tick, limit, until)
+                    model.steps += skipped
+                    gen._execution_count += skipped
+                    self._tick_id = next(EVENT_IDS)
+                    continue
             # The common cases first: the next delivery comes strictly before anything else,
             # or the tick does (it goes before a delivery at the same time: higher priority),
             # or nothing is due by ``until``.
@@ -143,7 +163,7 @@ class EventLoop:
                     return False
                 if not model.running or now >= horizon():
                     return True
-                until = now + 1
+                until = self._next_stop(now, horizon(), head_time, due, clean and skippable)
                 continue
             else:  # the earliest of the three sources, by (time, priority, creation id)
                 kind = 0
@@ -165,8 +185,10 @@ class EventLoop:
                     model._time = at
             if kind == 2:
                 network._deliver_due()
+                clean = False
             elif kind == 1:  # Mesa's _do_step, and the generator scheduling the next tick
                 model.steps += 1
+                self.ticks_run += 1
                 if log_steps:
                     _mesa_logger.info(f"Step {model.steps} at time {now}")
                 user_step()
@@ -176,8 +198,26 @@ class EventLoop:
                 gen._execution_count += 1
                 self._tick_time = now + (gen._get_interval() if interval is None else interval)
                 self._tick_id = next(EVENT_IDS)
+                clean = True
             else:
                 heappop(mesa_events).execute()
                 now = model.time  # (a callback may itself have moved the clock)
                 observed = time_is_observed(model)  # (or subscribed to it)
                 log_steps = _mesa_logger.isEnabledFor(logging.INFO)
+                skippable = interval == 1.0 and not (user_code or observed or log_steps)
+                clean = False
+
+    def _next_stop(
+        self, now: float, horizon: float, head_time: float, due: float, idle: bool
+    ) -> float:
+        """The next time unit at which run() must look again: at once, or past idle units.
+
+        With ``idle`` (the last tick saw everything so far), no time unit before the next event
+        or time-bound change can differ from this one; the run then goes to the first unit at
+        or after that moment, or stops at the first one at or past the horizon.
+        """
+        if not idle:
+            return now + 1
+        change = min(head_time, due, self.model.idle_until())
+        _, stop = first_at_or_after(now, min(change, horizon))
+        return stop if stop > now else now + 1

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from model import invariants
+from model.clock import check_clock
 from model.messages import Message, Payload
 from model.scenario import DEPARTURE_TARGETS, Selector, check_number
 from model.state import Signal, Status
@@ -29,10 +30,12 @@ KINDS = ("fail", "leave")
 
 def check_beacons(period: Any, timeout: Any) -> tuple[float, float]:
     """beacon_period > 0 and beacon_timeout (default 2.5 periods) > it, or ValueError saying so."""
-    period = float(check_number(period, "beacon_period", strict=True))
+    period = float(check_clock(check_number(period, "beacon_period", strict=True), "beacon_period"))
     if timeout is None:
         timeout = 2.5 * period
-    timeout = float(check_number(timeout, "beacon_timeout", strict=True))
+    timeout = float(
+        check_clock(check_number(timeout, "beacon_timeout", strict=True), "beacon_timeout")
+    )
     if timeout <= period:
         raise ValueError(
             f"beacon_timeout {timeout!r}: expected more than beacon_period ({period:g}), "
@@ -123,10 +126,16 @@ class Failures:
             self._open is None
             and model.network.idle
             and not model._pending_orders
-            and model.time >= model._motion_end
+            and model.time >= self._moving_until()
             and not model.stalled_agents()
             and len(model.members) >= 2
         )
+
+    def _moving_until(self) -> float:
+        """When every move ends: the protocol's, and in spatial mode the searchers' and detours'."""
+        model = self.model
+        spatial = model.spatial
+        return model._motion_end if spatial is None else max(model._motion_end, spatial.motion_end)
 
     def _assembled(self) -> bool:
         model = self.model
@@ -137,14 +146,17 @@ class Failures:
         if self._open is None and not self.requests:
             return  # the common case, after every delivery batch: nothing to do
         model = self.model
+        # A heal closes on the protocol's state: messages, notices and its own timed moves.
+        # Searchers and detours move below the protocol and never hold it open (section 10).
         if self._open is not None and not self._notices and model.network.idle:
             if model.time < model._motion_end:
                 self._schedule_check(model._motion_end)
                 return
             self._close()
         if not self.requests or not self._settled():
-            if self.requests and model.time < model._motion_end:
-                self._schedule_check(model._motion_end)
+            moving_until = self._moving_until()
+            if self.requests and model.time < moving_until:
+                self._schedule_check(moving_until)
             return
         head = self.requests[0]
         if head.after_assembly and not self._assembled():

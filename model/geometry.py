@@ -13,6 +13,21 @@ import numpy as np
 
 from model.state import Formation
 
+#: Lengths (spacing) and speeds (formation_velocity) the world's floats hold: coordinates stay
+#: within about 10^6 spacings of the frame origin, and they and their squares must stay finite,
+#: normal floats.
+SCALE_LIMIT = 1e100
+
+
+def check_scale(value: float, where: str) -> float:
+    """A spacing or speed no larger than 1e100 (and a positive one no smaller than 1e-100)."""
+    if value > SCALE_LIMIT or 0 < value < 1 / SCALE_LIMIT:
+        raise ValueError(
+            f"{where} {value!r}: expected at most 1e+100 and, unless 0, at least 1e-100 "
+            "(world coordinates and their squares must stay finite floats)"
+        )
+    return value
+
 
 def unit_heading(heading: Sequence[float]) -> tuple[float, float]:
     """The heading h as a unit vector; ValueError for a zero or malformed vector."""

@@ -1,19 +1,41 @@
-"""The five at-rest invariants of PROTOCOL-NOTES, checked on a snapshot."""
+"""The five at-rest invariants of PROTOCOL-NOTES, checked on a snapshot.
+
+Distances are in units of the spacing d. A snapshot's world positions hold a member's slot only
+to the resolution of floats at their magnitude, so the tolerance grows by that resolution
+(in d): a formation far from the origin, or a tiny spacing, is not failed for rounding. A
+position or distance that is not a finite number never passes.
+"""
 
 from __future__ import annotations
 
+import math
+import sys
 from typing import Any
+
+import numpy as np
+from scipy.spatial import cKDTree
 
 from model.shape import chain_positions, slot_errors
 
 TOLERANCE = 1e-6
+#: Rounding, in units of the largest coordinate, that computing a world position may add.
+ROUNDING = 16 * sys.float_info.epsilon
+#: Positions that resolve slots more coarsely than this (in d) cannot show the shape at all.
+COARSEST = 0.01
+
+
+def resolution(snapshot: dict[str, Any]) -> float:
+    """How finely the snapshot's world positions can tell slots apart, in units of d."""
+    coords = [abs(c) for a in snapshot["agents"] for c in a["pos"]]
+    return ROUNDING * max(coords, default=0.0) / float(snapshot["spacing"])
 
 
 def violations(snapshot: dict[str, Any], tolerance: float = TOLERANCE) -> list[str]:
     """Every way the snapshot breaks an at-rest invariant; empty when the formation is valid."""
     found: list[str] = []
     if not snapshot["at_rest"]:
-        found.append("not at rest: messages, actions or waiting agents remain")
+        why = snapshot.get("not_at_rest") or "messages, actions or waiting agents remain"
+        found.append(f"not at rest: {why}")
     agents = {a["id"]: a for a in snapshot["agents"]}
     members = {i for i, a in agents.items() if a["role"] != "free"}
 
@@ -46,17 +68,37 @@ def violations(snapshot: dict[str, Any], tolerance: float = TOLERANCE) -> list[s
             if side != "leader" and role != f"{side}_follower":
                 found.append(f"2: agent {i} sits on the {side} of the leader but is a {role}")
 
-    # 3. every member on a distinct slot of the current shape
+    # 3. every member on a distinct slot of the current shape (finite positions only)
+    spacing = snapshot["spacing"]
+    unplaced = sorted(i for i in members if not all(math.isfinite(c) for c in agents[i]["pos"]))
+    if unplaced or not (isinstance(spacing, int | float) and 0 < spacing < math.inf):
+        found.append(f"3: agents {unplaced} have no finite position at spacing {spacing!r}")
+        return found + _sides_and_joins(snapshot, agents, members)
+    coarse = resolution(snapshot)
+    if coarse > COARSEST:
+        found.append(
+            f"3: world positions resolve slots only to {coarse:.3g} d at spacing {spacing!r}: "
+            "the snapshot cannot show the shape"
+        )
+        return found + _sides_and_joins(snapshot, agents, members)
+    tol = tolerance + coarse
     errors = slot_errors(snapshot)
     for i, err in sorted(errors.items()):
-        if err is not None and err > tolerance:
+        if err is not None and not err <= tol:  # (a NaN error is no pass)
             found.append(f"3: agent {i} is {err:.6g} d from its {snapshot['formation']} slot")
-    seen: dict[tuple[float, float], int] = {}
-    for i in sorted(members):
-        key = tuple(round(c, 6) for c in agents[i]["pos"])
-        if key in seen:
-            found.append(f"3: agents {seen[key]} and {i} share the slot {list(key)}")
-        seen[key] = i
+    ids = sorted(members)
+    if len(ids) > 1:
+        points = np.array([agents[i]["pos"] for i in ids], dtype=float) / spacing
+        for a, b in sorted(cKDTree(points).query_pairs(tol)):
+            found.append(f"3: agents {ids[a]} and {ids[b]} share a slot (within {tol:.3g} d)")
+    return found + _sides_and_joins(snapshot, agents, members)
+
+
+def _sides_and_joins(
+    snapshot: dict[str, Any], agents: dict[int, dict[str, Any]], members: set[int]
+) -> list[str]:
+    """Invariants 4 and 5."""
+    found: list[str] = []
 
     # 4. sides differ by at most one (line, wedge); a column is one chain behind the leader
     left = sum(1 for i in members if agents[i]["role"] == "left_follower")

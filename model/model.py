@@ -11,14 +11,14 @@ from typing import Any
 
 import numpy as np
 from mesa import DataCollector, Model
-from mesa.experimental.continuous_space import ContinuousSpace
 
 from model.agents import FormationAgent
+from model.clock import CLOCK_LIMIT, check_clock
 from model.controller import Controller, ProtocolError
 from model.departure import chain_place
 from model.eventloop import EventLoop
 from model.failures import Failures, Request, check_beacons, check_generated, check_losses
-from model.geometry import right_vector, unit_heading
+from model.geometry import check_scale, right_vector, unit_heading
 from model.messages import Message
 from model.network import LATENCY_MODELS, Network, make_latency_sampler
 from model.reliable import ReliableLinks, check_loss
@@ -35,6 +35,7 @@ from model.scenario import (
     read_scenario,
 )
 from model.shape import slot_errors
+from model.space import FormationSpace
 from model.spatial import Spatial, check_spatial
 from model.state import Formation, Role, Signal, Status
 from model.waves import WaveEngine, check_engine
@@ -134,10 +135,10 @@ class FormationModel(Model):
         engine: str = "messages",
     ) -> None:
         self.formation = parse_formation(formation)
-        check_number(latency, "latency", strict=True)
-        check_number(spacing, "spacing", strict=True)
-        check_number(arrival_interval, "arrival_interval")
-        check_number(formation_velocity, "formation_velocity")
+        check_clock(check_number(latency, "latency", strict=True), "latency")
+        check_scale(check_number(spacing, "spacing", strict=True), "spacing")
+        check_clock(check_number(arrival_interval, "arrival_interval"), "arrival_interval")
+        check_scale(check_number(formation_velocity, "formation_velocity"), "formation_velocity")
         if latency_model not in LATENCY_MODELS:
             raise ValueError(
                 f"latency_model {latency_model!r}: expected one of {', '.join(LATENCY_MODELS)}"
@@ -190,6 +191,8 @@ class FormationModel(Model):
             )
         if mode == "spatial":
             script = [e for e in script if e.arrive is None]
+        if script and script[-1].t > CLOCK_LIMIT / 4:
+            check_clock(script[-1].t, "the last scripted event's time", CLOCK_LIMIT / 4)
         check_switch_sequence(self.formation, script)
         if not isinstance(sequential, bool):
             raise ValueError(f"sequential {sequential!r}: expected true or false")
@@ -210,14 +213,9 @@ class FormationModel(Model):
         self.arrival_interval = float(arrival_interval)
         self._waiting_arrivals: deque[Selector] = deque(waiting)
         self._next_arrival_due = False
-        bound = 1e6 * self.spacing
         # Mesa 3.5.1 grows the space by round(0.2 n) rows, which is 0 below 3 agents: start
         # with room for at least 8 so that agents added later always fit.
-        self.space = ContinuousSpace(
-            [[-bound, bound], [-bound, bound]],
-            random=self.random,
-            n_agents=max(self.n_arrivals + 1, 8),
-        )
+        self.space = FormationSpace(self.spacing, self.random, max(self.n_arrivals + 1, 8))
         self.controller = Controller(self)
         sampler = make_latency_sampler(self, self.latency, latency_model)
         self.network = Network(
@@ -241,6 +239,7 @@ class FormationModel(Model):
         self._origin = np.zeros(2)
         self._motion_end = 0.0
         self._last_script_time = 0.0
+        self._last_scripted = 0.0  # the last scripted event run (not heals: the horizon's base)
         self.joins: dict[int, dict[str, Any]] = {}
         self.members: list[FormationAgent] = []
         self.balance_maneuvers = 0
@@ -313,6 +312,10 @@ class FormationModel(Model):
             script = generated_arrivals(int(n), arrival or "random", interval)
         if isinstance(switches, str):
             switches = [switches]
+        if not isinstance(switches, Sequence) or isinstance(switches, bytes | bytearray):
+            raise ValueError(
+                f"switches {switches!r}: expected a list of switch orders, e.g. ['line@60']"
+            )
         for i, spec in enumerate(switches):
             target, t = parse_switch(spec, f"switches[{i}]")
             script.append(ScriptEvent(float(t), switch=target))
@@ -324,7 +327,7 @@ class FormationModel(Model):
         # Events wait while a heal is under way (docs/protocol.md section 11).
         while self._script and self._script[0].t <= self.time and not self.failures.healing:
             event = self._script.popleft()
-            self._last_script_time = self.time
+            self._last_script_time = self._last_scripted = self.time
             if event.arrive is not None:
                 self._next_arrival_due = False
                 self._arrive(event.arrive)
@@ -503,7 +506,7 @@ class FormationModel(Model):
         self.switches += 1
 
     def note_motion(self, end: float) -> None:
-        """An action under way ends at this time."""
+        """A protocol action under way (a timed move, an applied wave) ends at this time."""
         self._motion_end = max(self._motion_end, end)
 
     # --- frame ----------------------------------------------------------------------------
@@ -534,16 +537,35 @@ class FormationModel(Model):
         if observed != self._last_observed:
             self.datacollector.collect(self)
             self._last_observed = observed
+        spatial = self.spatial
+        if spatial is not None and self.running and self._protocol_idle() and spatial.stranded():
+            self.running = False  # nothing will ever change again: the run ends here
         if self.quiescent():
+            rested = self.time_to_rest
             self.running = False
             self.time_to_rest = max(
-                self.network.last_delivery, self._last_script_time, self._motion_end
+                self.network.last_delivery,
+                self._last_script_time,
+                self._motion_end,
+                0.0 if self.spatial is None else self.spatial.motion_end,
             )
-            self.datacollector.collect(self)
-            self._last_observed = self._observed()
+            if self._observed() != self._last_observed or self.time_to_rest != rested:
+                self.datacollector.collect(self)  # the rest's row, once: not again every tick
+                self._last_observed = self._observed()
+
+    def idle_until(self) -> float:
+        """The first time at which a tick could act with no event before it (inf if none).
+
+        Between events only the ends of moves under way change what ``step()`` sees.
+        """
+        now = self.time
+        ends = (self._motion_end, 0.0 if self.spatial is None else self.spatial.motion_end)
+        return min((end for end in ends if end > now), default=math.inf)
 
     def _advance_time(self, until: float) -> None:
         """Mesa's clock advance (step, run_until, run_for), run by the model's event loop."""
+        if until > CLOCK_LIMIT and until > self.time:
+            check_clock(until, "run_until / run_for to", CLOCK_LIMIT)
         if until <= self.time or self.event_loop.active:
             super()._advance_time(until)
             return
@@ -552,16 +574,41 @@ class FormationModel(Model):
 
     def quiescent(self) -> bool:
         """No message in flight, no scripted event left, no order waiting, no action under way."""
+        return self._protocol_idle() and (self.spatial is None or self.spatial.idle())
+
+    def _protocol_idle(self) -> bool:
+        """Quiescent but for the spatial mode's searchers, detours and obstacles."""
         return (
             self.network.idle
             and not self._script
             and not self._waiting_arrivals
             and not self._pending_orders
             and self.time >= self._motion_end
-            and (self.spatial is None or self.spatial.idle())
             and not self.failures.busy
             and (self.waves is None or not self.waves.busy)
         )
+
+    def unrest(self) -> str | None:
+        """Why the model is not at rest, in one line; None when it is."""
+        if self.at_rest():
+            return None
+        spatial = None if self.spatial is None else self.spatial.unrest()
+        if spatial is not None and spatial.startswith(("out_of_range", "blocked_slot")):
+            return spatial  # (the outcomes that no amount of time resolves come first)
+        if not self.network.idle:
+            return "messages in flight"
+        if self._script or self._waiting_arrivals:
+            return "scripted events still to come"
+        if self._pending_orders:
+            return "switch orders waiting for a leader"
+        if self.failures.busy:
+            return "a failure or leave waiting for the next rest, or its heal under way"
+        if self.time < self._motion_end or (self.waves is not None and self.waves.busy):
+            return f"moves under way until t={self._motion_end:g}"
+        if spatial is not None:
+            return spatial
+        stuck = sorted(a.unique_id for a in self.stalled_agents())
+        return f"agents {stuck} still waiting on the protocol"
 
     def stalled_agents(self) -> list[FormationAgent]:
         """Agents still keeping mail or waiting on something (none once at rest)."""
@@ -587,11 +634,15 @@ class FormationModel(Model):
 
     def default_max_time(self) -> float:
         """A generous horizon: the last scripted event plus many formation-wide waves."""
-        last = max(self._last_script_time, self._script[-1].t if self._script else 0.0)
+        # In spatial mode the heals follow timeouts, which may recur without end (a slot in an
+        # obstacle of a formation that stands): they do not move the horizon.
+        done = self._last_script_time if self.spatial is None else self._last_scripted
+        last = max(done, self._script[-1].t if self._script else 0.0)
         n = self.n_arrivals + 1
-        if self.spatial is not None:  # searchers keep _motion_end one tick ahead: leave it out
-            return last + 200.0 * self.latency * (n + 10) + self.spatial.horizon()
-        return last + 200.0 * self.latency * (n + 10) + self._motion_end
+        horizon = last + 200.0 * self.latency * (n + 10) + self._motion_end
+        if self.spatial is not None:
+            horizon += self.spatial.horizon()
+        return min(horizon, CLOCK_LIMIT)
 
     def run_to_rest(
         self, max_time: float | None = None, time_limit: float | None = None
@@ -602,33 +653,23 @@ class FormationModel(Model):
         come. ``time_limit`` (wall seconds) raises TimeoutError when passed.
         """
         if max_time is not None:
-            check_number(max_time, "max_time")
+            check_clock(check_number(max_time, "max_time"), "max_time", CLOCK_LIMIT)
         deadline = None
         if time_limit is not None:
             deadline = time.perf_counter() + check_number(time_limit, "time_limit", strict=True)
-        if self.waves is None:
-            horizon = self.default_max_time if max_time is None else lambda: max_time
-            with self.event_loop as loop:
-                in_time = loop.run(horizon, deadline)  # step() after step(), inside the loop
-        else:
-            in_time = self._advance_waves(max_time, deadline)
+        horizon = self.default_max_time if max_time is None else lambda: max_time
+        with self.event_loop as loop:
+            in_time = loop.run(horizon, deadline)  # step() after step(), inside the loop
         if not in_time:
             raise TimeoutError(f"time limit {time_limit:g} s reached at model time {self.time:g}")
-        if not self.running and not self.at_rest():
+        if not self.running and not self.at_rest() and not self._stranded_end():
             stuck = [a.unique_id for a in self.stalled_agents()]
             raise ProtocolError(f"the formation stalled with agents {stuck} still waiting")
         return self.snapshot()
 
-    def _advance_waves(self, max_time: float | None, deadline: float | None) -> bool:
-        """run_to_rest for the wave engine: its own ticks; False if the time limit passed."""
-        while self.running:
-            horizon = self.default_max_time() if max_time is None else max_time
-            if self.time >= horizon:
-                break
-            self.waves.advance(horizon)
-            if deadline is not None and time.perf_counter() > deadline:
-                return False
-        return True
+    def _stranded_end(self) -> bool:
+        """The run stopped because every searcher left is out of range for good."""
+        return self.spatial is not None and bool(self.spatial.stranded()) and self._protocol_idle()
 
     # --- results ---------------------------------------------------------------------------
     def sync_positions(self) -> None:
@@ -686,6 +727,8 @@ class FormationModel(Model):
         }
         snap["joins"] = joins
         snap["heals"] = [dict(h) for h in self.failures.heals]
+        if not snap["at_rest"]:  # why not, in one line (docs/protocol.md section 8)
+            snap["not_at_rest"] = self.unrest()
         if self.spatial is not None and self.spatial.p.obstacles:
             snap["obstacles"] = [o.to_json() for o in self.spatial.p.obstacles]
         return snap

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from mesa.time import Schedule
 
+from model.clock import check_clock
 from model.departure import quiet
 from model.geometry import right_vector, to_world
 from model.obstacles import Obstacle, clearance, nearest, parse_obstacles, segment_clear
@@ -72,7 +73,7 @@ def check_spatial(
     check_number(beacon_range, "beacon_range", strict=True)
     check_number(workspace, "workspace", strict=True)
     check_number(contact_range, "contact_range", strict=True)
-    check_number(recovery_timeout, "recovery_timeout", strict=True)
+    check_clock(check_number(recovery_timeout, "recovery_timeout", strict=True), "recovery_timeout")
     return SpatialParams(
         float(searching_velocity),
         float(beacon_period),
@@ -110,6 +111,7 @@ class Searcher:
     course: float
     last: float | None = None
     hearing: bool = False
+    sampled: bool = False  # a beacon round has told it whether it hears one
 
 
 @dataclass
@@ -158,12 +160,25 @@ class Spatial:
         self.episodes: list[dict[str, Any]] = []
         self.lost_to_timeout = 0
         self.rejoin_times: list[float] = []
+        self.blocked_leavers: set[FormationAgent] = set()  # timed out of a standing formation
+        self.motion_end = 0.0  # the searchers' and detours' clock, apart from the protocol's
         self._next_beacon = 0.0
+        self._check_meeting_point()
         for _ in range(n_free):
             self._spawn()
         self._ticker = model.schedule_recurring(
             self.tick, Schedule(interval=MOTION_DT, start=MOTION_DT)
         )
+
+    def _check_meeting_point(self) -> None:
+        """The initial leader starts at the meeting point: no obstacle may cover it."""
+        for i, obstacle in enumerate(self.p.obstacles):
+            if obstacle.distance(self.model.leader_agent.world_pos) < self.margin:
+                raise ValueError(
+                    f"obstacles[{i}] {obstacle.to_json()!r}: expected it at least "
+                    f"{CLEARANCE:g} spacings clear of the meeting point (0, 0), where the "
+                    "initial leader starts"
+                )
 
     def _spawn(self) -> None:
         from model.agents import FormationAgent
@@ -186,7 +201,12 @@ class Spatial:
     # --- the state the model asks about ---------------------------------------------------
     def idle(self) -> bool:
         """No agent searching, no detour under way, no obstacle still ahead of the formation."""
-        return not self.searchers and not self.detouring and not self._obstacles_ahead()
+        return (
+            not self.searchers
+            and not self.detouring
+            and self.model.time >= self.motion_end
+            and not self._obstacles_ahead()
+        )
 
     def _obstacles_ahead(self) -> bool:
         model = self.model
@@ -210,6 +230,69 @@ class Spatial:
             passing = max(far, 0.0) / model.formation_velocity
         return search + passing + 4.0 * p.recovery_timeout
 
+    def stranded(self) -> list[int]:
+        """Searchers that can never hear a beacon again, once nothing else moves or is sent.
+
+        Section 4.2.2: a free agent that hears no HELLO does not move. If none hears one, no
+        member is detouring, no obstacle lies ahead and the protocol is idle, the formation is
+        rigid: standing still (fv = 0), or moving away from every searcher behind its rearmost
+        member. Then nothing will change again; otherwise the list is empty.
+        """
+        model = self.model
+        if not self.searchers or self.detouring or self._obstacles_ahead():
+            return []
+        if any(s.hearing or not s.sampled for s in self.searchers.values()):
+            return []
+        if model.formation_velocity > 0:
+            h = np.array(model.heading)
+            rear = min(float(a.world_pos @ h) for a in model.members)
+            if any(float(a.world_pos @ h) >= rear for a in self.searchers):
+                return []
+        return sorted(a.unique_id for a in self.searchers)
+
+    def blocked(self) -> list[int]:
+        """Agents kept from their slots by an obstacle while the formation stands (fv = 0).
+
+        Members whose slot lies within an obstacle's clearance, and agents that left such a
+        slot on their timeout and search still (with fv = 0 a detour ends unrecovered only there).
+        """
+        model = self.model
+        if model.formation_velocity > 0 or not self.p.obstacles:
+            return []
+        held = {
+            a.unique_id
+            for a in model.members
+            if a.SF is Status.IN_FORMATION
+            and clearance(self.p.obstacles, self._slot_world(a)) < self.margin
+        }
+        return sorted(held | {a.unique_id for a in self.blocked_leavers if a in self.searchers})
+
+    def unrest(self) -> str | None:
+        """Why the spatial part keeps the run from rest, in one line (None: it does not)."""
+        stranded = self.stranded()
+        if stranded:
+            return (
+                f"out_of_range: agents {stranded} hear no beacon and, as section 4.2.2 says, "
+                "stay where they are; the formation will not come within range again"
+            )
+        blocked = self.blocked()
+        if blocked:
+            return (
+                f"blocked_slot: agents {blocked} hold, or left on their timeout, slots inside "
+                "an obstacle's clearance, and the formation does not move "
+                "(formation_velocity 0): such a slot cannot be held"
+            )
+        lost = sorted(a.unique_id for a, s in self.searchers.items() if not s.hearing)
+        if lost:
+            return f"out_of_range: agents {lost} hear no beacon and stay where they are"
+        if self.searchers:
+            return f"searching: agents {sorted(a.unique_id for a in self.searchers)}"
+        if self.detouring:
+            return f"detouring: members {sorted(a.unique_id for a in self.detouring)}"
+        if self._obstacles_ahead():
+            return "obstacles still ahead of the formation's rearmost member"
+        return None
+
     def metrics(self) -> dict[str, Any]:
         """avoidance_episodes, recovery_error_max, lost_to_timeout, rejoin_time, out_of_range."""
         errors = [e["recovery_error"] for e in self.episodes if e["recovered"]]
@@ -223,6 +306,7 @@ class Spatial:
 
     def note_join(self, agent: FormationAgent) -> None:
         """A join: if the agent had been lost to a timeout, how long it took to rejoin."""
+        self.blocked_leavers.discard(agent)
         left = self.departed_at.pop(agent, None)
         if left is not None:
             self.rejoin_times.append(self.model.time - left)
@@ -232,14 +316,17 @@ class Spatial:
         """One motion tick: beacons when due, free agents search, members ride or detour."""
         model = self.model
         if not self.searchers and not self.detouring and not self.p.obstacles:
+            # Nothing will move below the protocol again (without obstacles no detour, and so no
+            # timeout, can start): stop ticking, so idle time costs nothing.
+            self._ticker.stop()
             return
         model.sync_positions()
         if self.searchers and model.time + 1e-9 >= self._next_beacon:
             self._beacon_round()
         while self._next_beacon <= model.time + 1e-9:
             self._next_beacon += self.p.beacon_period
-        if self.searchers or self.detouring:
-            model.note_motion(model.time + MOTION_DT)
+        if self.searchers or self.detouring:  # (not the protocol's motion: no heal waits on it)
+            self.motion_end = max(self.motion_end, model.time + MOTION_DT)
         self._search()
         if self.p.obstacles:
             self._ride()
@@ -258,6 +345,7 @@ class Spatial:
         model = self.model
         _, points = self._member_points()
         for agent, s in self.searchers.items():
+            s.sampled = True
             dist = np.hypot(*(points - agent.world_pos).T)
             heard = dist[dist <= self.p.beacon_range]
             if heard.size == 0:
@@ -377,11 +465,12 @@ class Spatial:
         )
         mv = np.array([mv_x, mv_y])
         if d.phase == "avoid":
-            if now - d.start > self.p.recovery_timeout:
-                if len(model.members) > 1 and quiet(model) and not model.failures.healing:
-                    self._time_out(agent)
-                    return
-            elif d.leg is not None and segment_clear(obstacles, d.pos, d.pos + mv, self.margin):
+            if now - d.start > self.p.recovery_timeout and self._may_time_out():
+                self._time_out(agent)
+                return
+            # Past the timeout but unable to leave yet (the last member, a busy formation or
+            # an open heal): it goes on testing for recovery, so the detour can end by itself.
+            if d.leg is not None and segment_clear(obstacles, d.pos, d.pos + mv, self.margin):
                 d.phase, d.theta, d.remaining = "recover", theta, length
         if d.phase == "recover":
             move = min(sv * MOTION_DT, d.remaining)
@@ -414,6 +503,11 @@ class Spatial:
         else:
             d.turn = 0
         self._go(agent, now, u, move)
+
+    def _may_time_out(self) -> bool:
+        """A member may leave on its timeout now: another remains, all is quiet, no heal open."""
+        model = self.model
+        return len(model.members) > 1 and quiet(model) and not model.failures.healing
 
     def _go(self, agent: FormationAgent, now: float, u: np.ndarray, move: float) -> None:
         """Move a detouring agent and log the leg (heading β, speed v) as section 3.4 does."""
@@ -468,5 +562,7 @@ class Spatial:
         self._end_detour(agent, recovered=False)
         self.lost_to_timeout += 1
         self.departed_at[agent] = model.time
+        if model.formation_velocity <= 0:  # a standing slot that a detour cannot reach
+            self.blocked_leavers.add(agent)
         course = float(model.rng.uniform(0.0, 2.0 * math.pi))
         self.searchers[agent] = Searcher(course)

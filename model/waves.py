@@ -11,14 +11,13 @@ numpy arrays (``WaveEngine.owns``); the first look at any agent's offset writes 
 
 from __future__ import annotations
 
-import math
 from collections import defaultdict
-from fractions import Fraction
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from model.actions import set_counts
+from model.clock import exact_sums
 from model.messages import Message
 from model.state import (
     Alignment,
@@ -80,32 +79,6 @@ class HopClock:
         if self._times is None:
             return self.t0 + k * self.latency
         return float(self._times[k])
-
-
-def _dyadic_denominator(value: float) -> int | None:
-    """The denominator of a float if it is a power of two (always, for finite floats)."""
-    den = Fraction(value).denominator
-    return den if not den & (den - 1) else None
-
-
-_LATENCY_DENOMINATOR: dict[float, int | None] = {}
-
-
-def exact_sums(t0: float, latency: float, hops: int) -> bool:
-    """True when every partial sum t0 + k*latency is a float, so no addition rounds."""
-    den = _LATENCY_DENOMINATOR.get(latency)
-    if den is None:
-        den = _LATENCY_DENOMINATOR.setdefault(latency, _dyadic_denominator(latency) or 0)
-    if not den:
-        return False
-    scaled = t0 * den  # exact: den is a power of two
-    if not scaled.is_integer():
-        start = _dyadic_denominator(t0)
-        if start is None:
-            return False
-        den = max(den, start)
-        scaled = t0 * den
-    return scaled + hops * (latency * den) < 2**53
 
 
 class WaveEngine:
@@ -308,38 +281,6 @@ class WaveEngine:
                 f"{what} at t={self.model.time:g} while engine 'waves' has a join in flight "
                 f"until t={self.end_time:g}: give it as a scenario event or use engine 'messages'"
             )
-
-    def advance(self, horizon: float) -> None:
-        """One step of run_to_rest: a Mesa tick, skipping the ticks during which nothing happens."""
-        model = self.model
-        model.step()
-        if not model.running or not model.network.idle:
-            return
-        ticks = model._default_schedule
-        tick_event = ticks._current_event
-        if tick_event is None:
-            return
-        now = model.time
-        last = max(model.network.last_delivery, model._last_script_time)
-        if not self.busy:
-            last = max(last, self.end_time)
-        if last >= now:
-            return  # something happened after this tick: the next one must see it
-        try:
-            ahead = model._event_list.peek_ahead(2)
-        except IndexError:
-            return
-        others = [e.time for e in ahead if e is not tick_event]
-        if not others:
-            return
-        # the first tick after the next event sees it; those before it see what this one saw
-        target = min(math.floor(others[0]) + 1, max(math.ceil(horizon), math.floor(now) + 1))
-        if target <= tick_event.time:
-            return
-        tick_event.cancel()
-        ticks._schedule_next(float(target))
-        if target - 1 > now:
-            model.run_until(target - 1)
 
     def _finish(self) -> None:
         """The last message of the applied episode is due now."""

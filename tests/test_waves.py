@@ -123,9 +123,9 @@ def test_idle_time_between_sequential_arrivals_costs_no_ticks():
     messages, waves = both(
         n_agents=60, arrival="right_end", sequential=True, arrival_interval=50.0, rng=0
     )
-    assert waves.time == messages.time
-    assert messages.steps >= messages.time - 1
-    assert waves.steps <= 5 * 60, "a few ticks per join, not one per time unit"
+    assert waves.time == messages.time and waves.steps == messages.steps
+    assert messages.steps >= messages.time - 1  # every tick due is counted, run or skipped
+    assert waves.event_loop.ticks_run <= 5 * 60, "a few ticks per join, not one per time unit"
 
 
 def test_offsets_are_written_back_when_looked_at():
