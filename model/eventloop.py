@@ -120,6 +120,7 @@ class EventLoop:
         # Ticks may be skipped only when nothing outside the model watches each one.
         skippable = interval == 1.0 and not (user_code or observed or log_steps)
         clean = False  # a tick has run and no event since: the next ticks would repeat it
+        wake = INFINITY  # (when clean) the first time-bound change after that tick
         while True:
             while mesa_events and mesa_events[0]._canceled:
                 heappop(mesa_events)
@@ -128,7 +129,7 @@ class EventLoop:
             due = network._event_time
             tick = self._tick_time
             if clean and skippable and tick <= until:
-                limit = min(head_time, due, model.idle_until())
+                limit = min(head_time, due, wake)
                 if tick < limit:  # every tick before the next change does nothing: count them
                     skipped, self._tick_time = ticks_before(tick, limit, until)
                     model.steps += skipped
@@ -163,7 +164,8 @@ class EventLoop:
                     return False
                 if not model.running or now >= horizon():
                     return True
-                until = self._next_stop(now, horizon(), head_time, due, clean and skippable)
+                idle = clean and skippable
+                until = self._next_stop(now, min(horizon(), head_time, due, wake), idle)
                 continue
             else:  # the earliest of the three sources, by (time, priority, creation id)
                 kind = 0
@@ -199,6 +201,7 @@ class EventLoop:
                 self._tick_time = now + (gen._get_interval() if interval is None else interval)
                 self._tick_id = next(EVENT_IDS)
                 clean = True
+                wake = model.idle_until()  # (what a later tick may see that this one did not)
             else:
                 heappop(mesa_events).execute()
                 now = model.time  # (a callback may itself have moved the clock)
@@ -207,17 +210,14 @@ class EventLoop:
                 skippable = interval == 1.0 and not (user_code or observed or log_steps)
                 clean = False
 
-    def _next_stop(
-        self, now: float, horizon: float, head_time: float, due: float, idle: bool
-    ) -> float:
+    def _next_stop(self, now: float, change: float, idle: bool) -> float:
         """The next time unit at which run() must look again: at once, or past idle units.
 
-        With ``idle`` (the last tick saw everything so far), no time unit before the next event
-        or time-bound change can differ from this one; the run then goes to the first unit at
-        or after that moment, or stops at the first one at or past the horizon.
+        With ``idle`` (the last tick saw everything so far), no time unit before ``change``
+        (the next event, time-bound change or the horizon) can differ from this one; the run
+        then goes to the first unit at or after it.
         """
         if not idle:
             return now + 1
-        change = min(head_time, due, self.model.idle_until())
-        _, stop = first_at_or_after(now, min(change, horizon))
+        _, stop = first_at_or_after(now, change)
         return stop if stop > now else now + 1

@@ -425,13 +425,14 @@ class FormationModel(Model):
         else:
             self._arrive(selector)
         self.n_arrivals += 1
-        self.running = True
+        self._called_at()
 
     def member_departs(self, agent: FormationAgent) -> None:
         """Graceful leave of this member now, or at the next rest if the formation is busy."""
         if agent not in self.members:
             who = getattr(agent, "unique_id", agent)
             raise ValueError(f"member_departs(agent {who!r}): expected a member of the formation")
+        self._called_at()
         self.failures.request("leave", agent)
 
     def order_switch(self, formation: str) -> None:
@@ -449,6 +450,14 @@ class FormationModel(Model):
         self._ordered_formation = target
         self._pending_orders.append(target)
         self._deliver_orders()
+        self._called_at()
+
+    def _called_at(self) -> None:
+        """An event given by a call (arrive_now, order_switch, member_departs): run on from it.
+
+        The default horizon counts from it, so a call after long idle time is not cut short.
+        """
+        self._last_scripted = max(self._last_scripted, self.time)
         self.running = True
 
     def _deliver_orders(self) -> None:
@@ -636,7 +645,9 @@ class FormationModel(Model):
         """A generous horizon: the last scripted event plus many formation-wide waves."""
         # In spatial mode the heals follow timeouts, which may recur without end (a slot in an
         # obstacle of a formation that stands): they do not move the horizon.
-        done = self._last_script_time if self.spatial is None else self._last_scripted
+        done = self._last_scripted
+        if self.spatial is None:
+            done = max(done, self._last_script_time)
         last = max(done, self._script[-1].t if self._script else 0.0)
         n = self.n_arrivals + 1
         horizon = last + 200.0 * self.latency * (n + 10) + self._motion_end
