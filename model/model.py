@@ -309,7 +309,7 @@ class FormationModel(Model):
         else:
             n = 11 if n_agents is None else n_agents
             check_number(n, "n_agents", minimum=1, integer=True)
-            script = generated_arrivals(int(n), arrival or "random", interval)
+            script = generated_arrivals(int(n), "random" if arrival is None else arrival, interval)
         if isinstance(switches, str):
             switches = [switches]
         if not isinstance(switches, Sequence) or isinstance(switches, bytes | bytearray):

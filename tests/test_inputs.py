@@ -4,9 +4,12 @@ formations) that must come to rest valid."""
 
 from __future__ import annotations
 
+import collections.abc
 import json
 import math
 import re
+import types
+import typing
 from typing import Any
 
 import mesa
@@ -131,6 +134,72 @@ def test_bad_keyword_raises_one_line_value_error(kwargs, pattern):
     with pytest.raises(ValueError, match=pattern) as excinfo:
         FormationModel(**kwargs)
     assert_one_line(excinfo)
+
+
+# --- every keyword, every wrong type --------------------------------------------------------
+WRONG_TYPES = [5, 2.5, "x", True, None, [], [5], ["x"], {}, {"a": 1}, object(), b"x", (1.0, 2.0)]
+
+
+def fits(value: Any, hint: Any) -> bool:
+    """True if a value has the type a keyword's annotation allows (numbers: no bools)."""
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if hint is Any:
+        return True
+    if origin in (typing.Union, types.UnionType):
+        return any(fits(value, a) for a in args)
+    if hint is type(None):
+        return value is None
+    if hint is bool:
+        return isinstance(value, bool)
+    if hint in (int, float):
+        ok = isinstance(value, int) if hint is int else isinstance(value, int | float)
+        return ok and not isinstance(value, bool)
+    if hint is str:
+        return isinstance(value, str)
+    if origin is tuple:
+        return (
+            isinstance(value, tuple)
+            and len(value) == len(args)
+            and all(fits(v, a) for v, a in zip(value, args, strict=True))
+        )
+    if origin is collections.abc.Sequence:
+        return (
+            isinstance(value, collections.abc.Sequence)
+            and not isinstance(value, str | bytes)
+            and all(fits(v, args[0]) for v in value)
+        )
+    if origin is collections.abc.Mapping:
+        return isinstance(value, collections.abc.Mapping) and all(
+            fits(k, args[0]) and fits(v, args[1]) for k, v in value.items()
+        )
+    return isinstance(hint, type) and isinstance(value, hint)
+
+
+HINTS = typing.get_type_hints(FormationModel.__init__)
+WRONG = [
+    pytest.param(name, value, id=f"{name}={value!r}")
+    for name, hint in HINTS.items()
+    if name != "return"
+    for value in WRONG_TYPES
+    if not fits(value, hint) and not (name == "switches" and isinstance(value, str))
+]
+
+
+def test_every_keyword_gets_wrong_types_tried():
+    assert {p.values[0] for p in WRONG} == set(HINTS) - {"return"}
+
+
+@pytest.mark.parametrize(("name", "value"), WRONG)
+def test_a_keyword_of_the_wrong_type_is_a_one_line_value_error_naming_it(name, value):
+    with pytest.raises(ValueError) as excinfo:
+        FormationModel(**{name: value})
+    assert_one_line(excinfo)
+    assert name in str(excinfo.value)
+
+
+def test_switches_given_as_a_number_is_a_one_line_error():
+    with pytest.raises(ValueError, match=fragments("switches 5", "a list of switch orders")):
+        FormationModel(n_agents=3, switches=5)
 
 
 # --- order_switch ------------------------------------------------------------------------
