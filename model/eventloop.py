@@ -51,6 +51,7 @@ class EventLoop:
         self._tick_time = INFINITY
         self._tick_id = 0
         self.ticks_run = 0  # step ticks actually run (model.steps also counts those skipped)
+        self.entries = 0  # times the loop took over Mesa's event list (each costs a hand-over)
         from model.model import FormationModel  # (imported by now: it builds this loop)
 
         # A subclass's own step may subscribe to the clock or change the log level.
@@ -70,6 +71,7 @@ class EventLoop:
             self._tick_time = INFINITY
         model.network.go_virtual()
         self.active = True
+        self.entries += 1
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -89,6 +89,17 @@ def test_overlapping_joins_fall_back_to_messages():
     assert_same(messages, waves)
 
 
+def test_a_fallback_does_the_work_of_the_engine_it_falls_back_to_and_no_more():
+    # issue 13.5: overlapping joins at a long latency ran tick by tick through Mesa's step(),
+    # entering the event loop once per time unit (about 9x the per-message engine's cost)
+    messages, waves = both(n_agents=11, latency=2e4, rng=0)
+    assert waves.waves.fallbacks == 10 and waves.waves.episodes == 0
+    assert_same(messages, waves)
+    assert waves.steps == messages.steps
+    assert waves.event_loop.ticks_run == messages.event_loop.ticks_run
+    assert waves.event_loop.entries == messages.event_loop.entries == 1
+
+
 def test_the_message_engine_continues_from_wave_built_joins_through_switches():
     messages, waves = both(
         n_agents=40,
