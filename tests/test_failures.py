@@ -80,6 +80,41 @@ def test_a_silent_leader_is_replaced_by_its_right_follower_which_counts_both_sid
     )
 
 
+def predicted(kind: str, role: str, before: dict, gone: int, latency: float) -> tuple[int, float]:
+    """Heal messages and time by the formulas of docs/protocol.md section 11 (no overlap)."""
+    places = chain_positions(before)
+    f = {side: sum(1 for s, _ in places.values() if s == side) for side in ("left", "right")}
+    deadline = 2.5  # the beacon timeout after a failure on a beacon instant
+    start = latency if kind == "leave" else deadline
+    if role == "leader":
+        f_l, f_r = (f["left"], f["right"]) if f["right"] else (f["right"], f["left"])
+        messages = (f_l >= 1) + (f_r - 1) + (f_l + (f_l >= 1)) + (f_r - 1 + (f_r >= 2))
+        k = max(f_l, f_r - 1)
+        hops = k + (k >= 1)  # a leader with one follower: it takes over, nothing is sent
+        notices = (f_l >= 1) + (f_r >= 1)
+    else:
+        side, i = places[gone]
+        f_s = f[side]
+        messages = f_s - 1
+        hops = max(f_s - i, i - 1)
+        notices = 1 + (i < f_s)  # no outer neighbour at the end of a side
+    return messages + (notices if kind == "leave" else 0), start + hops * latency
+
+
+@pytest.mark.parametrize("kind", ["fail", "leave"])
+@pytest.mark.parametrize("formation", FORMATIONS)
+@pytest.mark.parametrize("n", [2, 3, 4, 5, 8])
+@pytest.mark.parametrize("who", ["leader", "right_end", {"side": "right", "index": 1}])
+def test_heal_messages_and_time_follow_the_section_11_formulas(kind, formation, n, who):
+    latency = 0.5
+    before = assembled(formation, n=n - 1, latency=latency).run_to_rest()
+    snap = valid(assembled(formation, {"t": T_FAIL, kind: who}, n=n - 1, latency=latency))
+    (heal,) = snap["heals"]
+    assert (heal["messages"], heal["heal_time"]) == pytest.approx(
+        predicted(kind, heal["role"], before, heal["agent"], latency)
+    ), (heal, chain_positions(before))
+
+
 def test_a_lost_leader_with_no_right_follower_hands_its_role_to_the_left_one():
     events = [{"t": 50, "fail": "right_end"}, {"t": 50, "fail": "leader"}]
     before = assembled("line", n=2).run_to_rest()
