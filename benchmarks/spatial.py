@@ -19,10 +19,12 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 def summary(name: str, seeds: int, **overrides: object) -> None:
     """Run a scenario for every seed and print the share valid and the spatial metrics."""
     started = time.perf_counter()
-    valid, balanced, rows, met = 0, 0, [], Counter()
+    valid, balanced, rows, met, heals, heals_valid = 0, 0, [], Counter(), 0, 0
     for seed in range(seeds):
         snap = FormationModel.from_scenario(SCENARIOS / name, rng=seed, **overrides).run_to_rest()
         valid += not invariants.violations(snap)
+        heals += len(snap["heals"])
+        heals_valid += sum(1 for h in snap["heals"] if h["valid"])
         m = snap["metrics"]
         balanced += m["balance_maneuvers"] >= 1
         rows.append(m)
@@ -38,6 +40,7 @@ def summary(name: str, seeds: int, **overrides: object) -> None:
     label = name + "".join(f" {k}={v}" for k, v in overrides.items())
     print(f"{label}: {seeds} seeds, {wall:.1f} s")
     print(f"  at rest and valid      {valid}/{seeds}")
+    print(f"  heals valid            {heals_valid}/{heals} heals")
     print(f"  >= 1 balance maneuver  {balanced}/{seeds}; balances {stat('balance_maneuvers')}")
     print(f"  time to rest           {stat('time_to_rest')}")
     print(f"  messages_total         {stat('messages_total')}")
@@ -56,3 +59,8 @@ if __name__ == "__main__":
     summary("spatial-wedge-11.json", n)
     summary("obstacle.json", n)
     summary("obstacle.json", n, recovery_timeout=10.0)
+    # the timeout's heals at other latencies and with timed moves (issue 13.1)
+    summary("obstacle.json", n, recovery_timeout=10.0, latency=0.3)
+    summary("obstacle.json", n, recovery_timeout=10.0, latency_model="uniform")
+    summary("obstacle.json", n, recovery_timeout=10.0, latency=0.3, latency_model="exponential")
+    summary("obstacle.json", n, recovery_timeout=10.0, timed_moves=True)

@@ -213,8 +213,17 @@ class Spatial:
         if model.formation_velocity <= 0 or not self.p.obstacles or not model.members:
             return False
         h = model.heading
-        rear = min(float(a.world_pos @ np.array(h)) for a in model.members)
+        rear = min(float(self._now_at(a) @ np.array(h)) for a in model.members)
         return any(o.extent(h)[1] + self.margin >= rear for o in self.p.obstacles)
+
+    def _now_at(self, member: FormationAgent) -> np.ndarray:
+        """Where a member is now: on its detour, or riding the frame (world_pos may be older)."""
+        if member.detour is not None or member.offset is None:
+            return member.world_pos
+        model = self.model
+        return to_world(
+            member.shown_offset(model.time), model.frame_origin(), member.heading, model.spacing
+        )
 
     def horizon(self) -> float:
         """A generous time by which every agent should have found the formation."""
@@ -245,7 +254,7 @@ class Spatial:
             return []
         if model.formation_velocity > 0:
             h = np.array(model.heading)
-            rear = min(float(a.world_pos @ h) for a in model.members)
+            rear = min(float(self._now_at(a) @ h) for a in model.members)
             if any(float(a.world_pos @ h) >= rear for a in self.searchers):
                 return []
         return sorted(a.unique_id for a in self.searchers)

@@ -68,6 +68,30 @@ def test_a_lone_member_past_its_timeout_still_recovers_its_slot():
     assert episode["recovered"] and episode["end"] - episode["start"] > 5.0
 
 
+def test_rest_is_judged_on_where_the_members_are_now_not_where_they_were_last_drawn():
+    # found by the random batch: a member's stored world position, from its detour's end,
+    # was ahead of its slot, so the last obstacle looked passed a tick early; the motion tick
+    # that followed at the same instant saw it ahead again and the run stopped, not at rest
+    model = FormationModel(
+        mode="spatial",
+        n_agents=1,
+        formation="column",
+        formation_velocity=0.05,
+        timed_moves=True,
+        obstacles=[
+            {"rect": [-3.763357022550799, 23.264594814235004, 0.08642704418013603, 25.97985726612]},
+            {"rect": [1.532970915160738, 21.496117705388784, 3.584046557285304, 23.03468674116]},
+        ],
+        recovery_timeout=10.0,
+        latency=0.212,
+        latency_model="exponential",
+        searching_velocity=0.35,
+        beacon_period=0.5,
+        rng=1281,
+    )
+    _rests_valid(model.run_to_rest())
+
+
 def test_an_obstacle_on_the_meeting_point_is_refused_in_one_line():
     with pytest.raises(ValueError) as info:
         FormationModel(mode="spatial", n_agents=3, obstacles=[{"circle": [0.5, 0.0, 0.6]}])
