@@ -8,6 +8,7 @@ from pathlib import Path
 import pandas as pd
 
 from batch.store import read_table
+from model import ARRIVAL_POLICIES
 
 
 @dataclass
@@ -21,9 +22,8 @@ class Results:
     @property
     def policies(self) -> list[str]:
         """Arrival policies present, in the project's fixed order."""
-        order = ["random", "leader", "left_end", "right_end", "alternate_ends"]
         present = set(self.runs["arrival"]) if len(self.runs) else set()
-        return [p for p in order if p in present]
+        return [p for p in ARRIVAL_POLICIES if p in present]
 
     @property
     def formations(self) -> list[str]:

@@ -18,6 +18,8 @@ if __package__ in (None, ""):
 from model import FormationModel
 
 GOLDEN = Path(__file__).with_name("golden") / "golden.json"
+#: The recorded cases' own order (not model.FORMATIONS'): the record must not drift if that
+#: order ever changes.
 FORMATIONS = ("wedge", "line", "column")
 POLICIES = ("random", "leader", "left_end", "right_end", "alternate_ends")
 LATENCIES = ("constant", "uniform", "exponential")

@@ -9,7 +9,7 @@ import re
 from pathlib import Path
 
 import pytest
-from conftest import EXAMPLE_SCENARIO, run_cli
+from helpers import EXAMPLE_SCENARIO, run_cli
 
 from model.world import invariants
 

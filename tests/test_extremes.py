@@ -8,7 +8,7 @@ import json
 import math
 
 import pytest
-from conftest import run_cli
+from helpers import run_cli
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

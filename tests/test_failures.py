@@ -7,17 +7,16 @@ import json
 from pathlib import Path
 
 import pytest
-from conftest import run_cli
+from helpers import run_cli
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from batch.execute import METRIC_COLUMNS, run_one
 from batch.sweep import LATER_KEYWORDS, load_sweep, run_key
-from model import FormationModel, invariants
+from model import FORMATIONS, FormationModel, invariants
 from model.world.shape import chain_positions
 
 ROOT = Path(__file__).resolve().parents[1]
-FORMATIONS = ("wedge", "line", "column")
 T_FAIL = 200.0  # long after ten agents have assembled
 
 

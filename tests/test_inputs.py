@@ -14,7 +14,7 @@ from typing import Any
 
 import mesa
 import pytest
-from conftest import EXAMPLE_SCENARIO, run_valid
+from helpers import EXAMPLE_SCENARIO, run_valid
 
 from model import FormationModel
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from conftest import chain, member_at, run_valid, slots
+from helpers import chain, member_at, run_valid, slots
 
 from model import FormationModel
 from model.protocol.state import Formation

@@ -6,11 +6,9 @@ import itertools
 from collections import Counter
 
 import pytest
-from conftest import run_valid
+from helpers import run_valid
 
-from model import FormationModel
-
-POLICIES = ["random", "leader", "left_end", "right_end", "alternate_ends"]
+from model import ARRIVAL_POLICIES, FormationModel
 
 
 def by_cause(model: FormationModel) -> dict[tuple[str, int], Counter]:
@@ -36,7 +34,7 @@ def sequential(n: int, formation: str, policy: str, seed: int = 0) -> FormationM
 
 @pytest.mark.parametrize("n", [8, 64])
 @pytest.mark.parametrize("formation", ["wedge", "line", "column"])
-@pytest.mark.parametrize("policy", POLICIES)
+@pytest.mark.parametrize("policy", ARRIVAL_POLICIES)
 def test_a_join_into_m_members_costs_m_plus_2_plus_2_if_a_link_is_split(n, formation, policy):
     model = sequential(n, formation, policy)
     snap = run_valid(model)

@@ -8,9 +8,8 @@ import json
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from model import FormationModel, invariants
+from model import FORMATIONS, FormationModel, invariants
 
-FORMATIONS = ["wedge", "line", "column"]
 GAPS = st.sampled_from([0.0, 0.0, 0.25, 0.5, 1.0, 2.0, 3.5, 10.0, 40.0])
 SELECTOR = st.one_of(
     st.sampled_from(["leader", "left_end", "right_end", "random"]),

@@ -6,7 +6,7 @@ import re
 from pathlib import Path
 
 import pytest
-from conftest import random_events
+from helpers import random_events
 
 from model import FormationModel
 from model.protocol.actions import ACTIONS, PREDICATES

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import run_cli
+from helpers import run_cli
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import itertools
 
 import pytest
-from conftest import chain, run_valid, slots
+from helpers import chain, run_valid, slots
 
 from model import FormationModel
 

@@ -5,15 +5,12 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
-from conftest import random_events
+from helpers import random_events
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from model import FormationModel, invariants
+from model import ARRIVAL_POLICIES, FORMATIONS, FormationModel, invariants
 from model.world.shape import chain_positions
-
-POLICIES = ["random", "leader", "left_end", "right_end", "alternate_ends"]
-FORMATIONS = ["wedge", "line", "column"]
 
 
 def both(**params: Any) -> tuple[FormationModel, FormationModel]:
@@ -47,7 +44,7 @@ def scenarios(draw: st.DrawFn) -> dict[str, Any]:
     params: dict[str, Any] = {
         "n_agents": n,
         "formation": formation,
-        "arrival": draw(st.sampled_from(POLICIES)),
+        "arrival": draw(st.sampled_from(ARRIVAL_POLICIES)),
         "sequential": large or draw(st.integers(0, 4)) > 0,
         "arrival_interval": draw(st.sampled_from([0.0, 0.5, 1.0, 3.0, 7.3, 40.0])),
         "latency": draw(st.sampled_from([1.0, 0.25, 0.3, 0.7, 2.0])),
@@ -76,7 +73,7 @@ def test_waves_match_messages_on_scripted_scenarios_with_switches(seed, latency)
 
 
 @pytest.mark.parametrize("formation", FORMATIONS)
-@pytest.mark.parametrize("policy", POLICIES)
+@pytest.mark.parametrize("policy", ARRIVAL_POLICIES)
 def test_sequential_joins_are_all_applied_in_bulk(formation, policy):
     messages, waves = both(n_agents=30, formation=formation, arrival=policy, sequential=True, rng=3)
     assert waves.waves.episodes == 29 and waves.waves.fallbacks == 0

@@ -1,0 +1,91 @@
+"""Shared helpers for the tests: build scenarios, run them, read slots (``from helpers import``)."""
+
+from __future__ import annotations
+
+import random
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+from model import FormationModel, invariants
+from model.world.shape import chain_positions, frame_offsets
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_cli(*args: str | Path) -> subprocess.CompletedProcess[str]:
+    """Run ``python -m model ARGS`` from the repository root and capture its output."""
+    return subprocess.run(
+        [sys.executable, "-m", "model", *map(str, args)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+
+
+#: The example scenario of the issue.
+EXAMPLE_SCENARIO: dict[str, Any] = {
+    "formation": "wedge",
+    "spacing": 1.0,
+    "latency": 1.0,
+    "heading": [0, 1],
+    "events": [
+        {"t": 0, "arrive": "leader"},
+        {"t": 10, "arrive": {"side": "right", "index": 2}},
+        {"t": 10, "arrive": "left_end"},
+        {"t": 60, "switch": "line"},
+        {"t": 90, "arrive": "random"},
+    ],
+}
+
+SELECTORS = ("leader", "left_end", "right_end", "random")
+#: random_events draws from this order (not model.FORMATIONS'): the reference seeds that
+#: test_rules picked, to make every row fire, were picked with it.
+SCRIPT_FORMATIONS = ("wedge", "line", "column")
+
+
+def random_events(seed: int, max_events: int = 40) -> tuple[str, list[dict[str, Any]], str]:
+    """A random scenario: arrivals at any kind of member, switches, equal and spread times."""
+    r = random.Random(seed)
+    formation = r.choice(SCRIPT_FORMATIONS)
+    events: list[dict[str, Any]] = []
+    t, current = 0.0, formation
+    for _ in range(r.randint(0, max_events)):
+        t += r.choice([0, 0, 0.3, 1, 2.5, 7, 30])
+        if r.random() < 0.1:
+            current = r.choice([f for f in SCRIPT_FORMATIONS if f != current])
+            events.append({"t": t, "switch": current})
+        else:
+            side = {"side": r.choice(["left", "right"]), "index": r.randint(0, 8)}
+            events.append({"t": t, "arrive": r.choice([*SELECTORS, side])})
+    latency_model = r.choice(["constant", "uniform", "exponential"])
+    return formation, events, latency_model
+
+
+def run_valid(model: FormationModel) -> dict[str, Any]:
+    """Run to rest and fail with the violations if any invariant breaks."""
+    snapshot = model.run_to_rest()
+    problems = invariants.violations(snapshot)
+    assert not problems, problems
+    return snapshot
+
+
+def slots(snapshot: dict[str, Any]) -> dict[int, tuple[float, float]]:
+    """Each member's frame offset from the leader, rounded, keyed by id."""
+    return {i: (round(x, 9), round(y, 9)) for i, (x, y) in frame_offsets(snapshot).items()}
+
+
+def chain(snapshot: dict[str, Any]) -> dict[int, tuple[str, int]]:
+    """Each member's (side, index) from the leader."""
+    return chain_positions(snapshot)
+
+
+def member_at(snapshot: dict[str, Any], side: str, index: int) -> int:
+    """The id of the index-th member on a side (0: the leader)."""
+    for ident, place in chain(snapshot).items():
+        if place == (side, index) or (index == 0 and place[0] == "leader"):
+            return ident
+    raise AssertionError(f"no member at {side} {index}")
