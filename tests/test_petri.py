@@ -8,12 +8,12 @@ import subprocess
 import xml.etree.ElementTree as ET
 
 import pytest
+from helpers import ROOT
 
 from model.protocol.rules import TABLE
 from model.verify.petri import draw, files, pnml
 from model.verify.petri.checks import explore_small, report
 from model.verify.petri.net import VARIABLES, build, place, reachability, starts
-from tests.conftest import ROOT
 
 DOCS = ROOT / "docs"
 

@@ -12,6 +12,7 @@ import json
 from pathlib import Path
 
 import pytest
+from helpers import ROOT, run_cli
 
 from model.io import cli
 from model.protocol import compiled
@@ -22,7 +23,6 @@ from model.verify.cases import pattern_case, sweep
 from model.verify.explore import explore
 from model.verify.properties import verdicts
 from model.verify.world import World, independent
-from tests.conftest import ROOT, run_cli
 
 DOC = ROOT / "docs" / "verification.md"
 
