@@ -203,7 +203,8 @@ class EventLoop:
                 self._tick_time = now + (gen._get_interval() if interval is None else interval)
                 self._tick_id = next(EVENT_IDS)
                 clean = True
-                wake = model.idle_until()  # (what a later tick may see that this one did not)
+                if skippable:  # (what a later tick may see that this one did not)
+                    wake = model.idle_until()
             else:
                 heappop(mesa_events).execute()
                 now = model.time  # (a callback may itself have moved the clock)

@@ -567,9 +567,11 @@ class FormationModel(Model):
 
         Between events only the ends of moves under way change what ``step()`` sees.
         """
-        now = self.time
-        ends = (self._motion_end, 0.0 if self.spatial is None else self.spatial.motion_end)
-        return min((end for end in ends if end > now), default=math.inf)
+        now = self._time  # (what model.time reads, without its descriptor: once per tick)
+        wake = self._motion_end if self._motion_end > now else math.inf
+        if self.spatial is not None and now < self.spatial.motion_end < wake:
+            wake = self.spatial.motion_end
+        return wake
 
     def _advance_time(self, until: float) -> None:
         """Mesa's clock advance (step, run_until, run_for), run by the model's event loop."""

@@ -160,7 +160,7 @@ def spatial_runs(draw: st.DrawFn) -> dict:
 
 
 @settings(
-    max_examples=40,
+    max_examples=80,
     deadline=None,
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
