@@ -114,13 +114,18 @@ def run_sweep(name: str, time_limit: float | None, progress: TextIO | None) -> R
     return record
 
 
+def fill_region(text: str, begin: str, end: str, body: str) -> str:
+    """The document with what lies between its begin and end markers replaced by body."""
+    if begin not in text or end not in text:
+        raise ValueError(f"the document has no {begin} ... {end} region to fill")
+    head, rest = text.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    return f"{head}{begin}\n{body}\n{end}{tail}"
+
+
 def with_record(text: str, record: Record) -> str:
     """The document with the sweep region replaced by the record."""
-    if BEGIN not in text or END not in text:
-        raise ValueError(f"the document has no {BEGIN} ... {END} region to fill")
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    return f"{head}{BEGIN}\n{record.markdown()}\n{END}{tail}"
+    return fill_region(text, BEGIN, END, record.markdown())
 
 
 def write(path: Path, record: Record) -> None:

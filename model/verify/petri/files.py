@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from model.verify.docs import fill_region
 from model.verify.petri import draw, pnml
 from model.verify.petri.checks import report
 from model.verify.petri.net import build
@@ -27,11 +28,7 @@ def section() -> str:
 
 def with_section(text: str, body: str) -> str:
     """The document with the net's region replaced."""
-    if BEGIN not in text or END not in text:
-        raise ValueError(f"the document has no {BEGIN} ... {END} region to fill")
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    return f"{head}{BEGIN}\n{body}\n{END}{tail}"
+    return fill_region(text, BEGIN, END, body)
 
 
 def write_docs(path: Path) -> None:
