@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import random
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -89,3 +90,29 @@ def member_at(snapshot: dict[str, Any], side: str, index: int) -> int:
         if place == (side, index) or (index == 0 and place[0] == "leader"):
             return ident
     raise AssertionError(f"no member at {side} {index}")
+
+
+#: Debian's Chromium and the flags the browser tests start it with.
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+CHROMIUM_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+#: Where the browser tests keep their screenshots and server logs.
+OUTPUT = ROOT / "test-output"
+#: A sweep of a few seconds, for the notebook tests' results folder.
+TINY_SWEEP = """
+seeds = 2
+[parameters]
+n_agents = [4, 8, 16, 32]
+formation = ["wedge", "column"]
+arrival = ["random", "leader"]
+sequential = true
+arrival_interval = 1.0
+"""

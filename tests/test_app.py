@@ -15,7 +15,6 @@ import base64
 import io
 import os
 import re
-import shutil
 import socket
 import subprocess
 import time
@@ -25,6 +24,7 @@ from urllib.parse import urlsplit
 
 import numpy as np
 import pytest
+from helpers import CHROMIUM, CHROMIUM_FLAGS, OUTPUT
 from mesa.experimental.scenarios import Scenario
 from scipy import ndimage
 
@@ -33,18 +33,6 @@ from model.io.app_session import ViewModel
 from model.io.draw import ROLE_COLOURS
 
 ROOT = Path(__file__).resolve().parents[1]
-OUTPUT = ROOT / "test-output"
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 SERVER_TROUBLE = re.compile(r"Traceback|Exception|Error|Could not load URL")
 
 needs_chromium = pytest.mark.skipif(
@@ -190,7 +178,7 @@ def test_a_user_resets_runs_adds_an_agent_and_switches(server):
 
     url, log_path = server
     with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
         a = Watched(browser, url)
         body = a.page.inner_text("body")
         assert "Page 0" not in body and "PAGE 0" not in body

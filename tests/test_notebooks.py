@@ -11,6 +11,7 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from helpers import TINY_SWEEP
 from nbclient import NotebookClient
 
 import analysis.locate
@@ -22,15 +23,6 @@ from batch import parse_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = {p.name: p for p in sorted((ROOT / "notebooks").glob("*.ipynb"))}
-TINY = """
-seeds = 2
-[parameters]
-n_agents = [4, 8, 16, 32]
-formation = ["wedge", "column"]
-arrival = ["random", "leader"]
-sequential = true
-arrival_interval = 1.0
-"""
 
 
 def execute(path: Path, **env: str | None) -> nbformat.NotebookNode:
@@ -81,7 +73,7 @@ def printed(nb: nbformat.NotebookNode) -> str:
 def launch_dir(tmp_path_factory):
     """A directory a user launched Jupyter in, holding out/default (a tiny sweep's results)."""
     where = tmp_path_factory.mktemp("launch")
-    run_sweep(parse_sweep(TINY), where / "out" / "default", workers=2, progress=False)
+    run_sweep(parse_sweep(TINY_SWEEP), where / "out" / "default", workers=2, progress=False)
     return where
 
 

@@ -15,32 +15,12 @@ from urllib.parse import urlparse
 
 import nbformat
 import pytest
+from helpers import CHROMIUM, CHROMIUM_FLAGS, OUTPUT, TINY_SWEEP
 
 from batch import parse_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
-OUTPUT = ROOT / "test-output"
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 TOKEN = "formation-test"
-TINY = """
-seeds = 2
-[parameters]
-n_agents = [4, 8, 16, 32]
-formation = ["wedge", "column"]
-arrival = ["random", "leader"]
-sequential = true
-arrival_interval = 1.0
-"""
 
 pytestmark = pytest.mark.skipif(
     not os.path.exists(CHROMIUM),
@@ -60,7 +40,7 @@ def lab(tmp_path_factory):
     README types it; the notebooks served from a copy, so that autosave cannot touch the
     committed ones."""
     launch = tmp_path_factory.mktemp("launch")
-    run_sweep(parse_sweep(TINY), launch / "out" / "default", workers=2, progress=False)
+    run_sweep(parse_sweep(TINY_SWEEP), launch / "out" / "default", workers=2, progress=False)
     served = tmp_path_factory.mktemp("served")
     shutil.copytree(ROOT / "notebooks", served / "notebooks", ignore=shutil.ignore_patterns("*.py"))
     port = free_port()
@@ -106,7 +86,7 @@ def test_run_all_cells_in_jupyterlab_shows_every_figure(lab, name):
     OUTPUT.mkdir(exist_ok=True)
     hosts = set()
     with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
         page = browser.new_page(viewport={"width": 1400, "height": 1000})
         page.on("request", lambda request: hosts.add(urlparse(request.url).hostname))
         stem = Path(name).stem  # a workspace of its own: only this notebook open
