@@ -3,18 +3,20 @@
 from __future__ import annotations
 
 import json
+import math
 import re
 import time
 import traceback
 from typing import Any
 
 from batch.sweep import PARAMETER_KEYS, RunSpec
-from model import FormationModel, __version__, invariants
-from model.protocol.state import NOT_MESSAGES, Signal
+from model import FormationModel, __version__
+from model.protocol.baselines import BaselineSignal, side_difference, violations
+from model.protocol.state import NOT_MESSAGES, Alignment, Role, Signal
 
 MESSAGE_COLUMNS = {
     sig.value: "msg_" + re.sub(r"[^a-z0-9]+", "_", sig.value.lower()).strip("_")
-    for sig in Signal
+    for sig in (*Signal, *BaselineSignal)
     if sig not in NOT_MESSAGES
 }
 METRIC_COLUMNS = (
@@ -62,13 +64,32 @@ def _param_columns(spec: RunSpec) -> dict[str, Any]:
     return out
 
 
+def side_meter(model: FormationModel) -> list[int]:
+    """The largest |left - right| among the followers at any join so far (a one-item list)."""
+    worst = [0]
+
+    def at_join(agent: Any) -> None:
+        left = right = 0
+        for member in (*model.members, agent):
+            if member.R is Role.FOLLOWER:
+                if member.A is Alignment.LEFT:
+                    left += 1
+                else:
+                    right += 1
+        worst[0] = max(worst[0], abs(left - right))
+
+    model.ledger.on_join.append(at_join)
+    return worst
+
+
 def run_one(spec: RunSpec) -> dict[str, Any]:
     """Run one spec to rest: its runs row and join rows, or its error row. Never raises."""
     started = time.perf_counter()
     try:
         model = FormationModel(rng=spec.seed, **spec.kwargs)
+        worst = side_meter(model)
         snapshot = model.run_to_rest(max_time=spec.max_time, time_limit=spec.time_limit)
-        problems = invariants.violations(snapshot)
+        problems = violations(snapshot, spec.kwargs.get("protocol", "thesis"))
     except Exception as exc:  # a run that raises is recorded, and the sweep goes on
         return {
             "key": spec.key,
@@ -91,6 +112,9 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     row.update(
         {
             "members": sum(1 for a in snapshot["agents"] if a["role"] != "free"),
+            "side_difference": side_difference(snapshot),
+            "side_difference_max": max(worst[0], side_difference(snapshot)),
+            "moves": float(getattr(model.controller, "moves", math.nan)),  # baselines only
             "final_formation": snapshot["formation"],
             "end_time": snapshot["time"],
             "at_rest": snapshot["at_rest"],

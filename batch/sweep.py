@@ -49,7 +49,7 @@ PARAMETER_KEYS = tuple(DEFAULTS)
 LATER_KEYWORDS = (
     *("loss", "beacon_period", "beacon_timeout", "failures", "leaves", "fail_target"),
     *("mode", "searching_velocity", "beacon_range", "workspace", "contact_range"),
-    *("obstacles", "recovery_timeout", "engine"),
+    *("obstacles", "recovery_timeout", "engine", "protocol"),
 )
 
 

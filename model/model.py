@@ -31,6 +31,7 @@ from model.modes.script import (
 )
 from model.modes.spatial import Spatial, check_spatial
 from model.protocol.agents import FormationAgent
+from model.protocol.baselines import check_protocol, make_controller
 from model.protocol.chain import chain_place
 from model.protocol.controller import Controller, ProtocolError
 from model.protocol.ledger import Ledger
@@ -96,6 +97,8 @@ class FormationModel(Model):
         rng: seed of the model's random number generator.
         engine: ``messages`` (every message delivered) or ``waves`` (joins that overlap
             nothing applied in bulk, same results; docs/protocol.md section 12).
+        protocol: ``thesis`` (the rule table), or a baseline of Table 4.1: ``assigned``,
+            ``friends`` or ``templates`` (docs/baselines.md).
     """
 
     def __init__(
@@ -129,6 +132,7 @@ class FormationModel(Model):
         trace: bool = False,
         rng: int | None = None,
         engine: str = "messages",
+        protocol: str = "thesis",
     ) -> None:
         self.formation = parse_formation(formation)
         check_clock(check_number(latency, "latency", strict=True), "latency")
@@ -179,6 +183,12 @@ class FormationModel(Model):
         loss = check_loss(loss)
         check_generated(failures, leaves, fail_target)
         departures = [e for e in script if e.fail is not None or e.leave is not None]
+        # protocol (issue 16): a baseline refuses in one line what it cannot do
+        switched = any(e.switch is not None for e in script)
+        protocol = check_protocol(
+            protocol, engine=engine, mode=mode, failures=failures, leaves=leaves,
+            departures=len(departures), switches=switched,
+        )  # fmt: skip
         check_losses(len(departures) + failures + leaves, n_free)
         if engine == "waves" and (loss or failures or leaves or departures):
             raise ValueError(
@@ -245,7 +255,11 @@ class FormationModel(Model):
         leader.R = Role.LEADER
         leader.offset = [0.0, 0.0]
         self.ledger = Ledger(lambda: self.time, leader)
-        self.controller = Controller(self.network.send, self.ledger)
+        self.protocol = protocol  # issue 16: "thesis" is the rule table, the others baselines
+        if protocol == "thesis":
+            self.controller = Controller(self.network.send, self.ledger)
+        else:
+            self.controller = make_controller(protocol, self.network.send, self.ledger)
         self.mode = mode
         self.spatial = Spatial(self, spatial, n_free) if mode == "spatial" else None
         if self.spatial is not None:

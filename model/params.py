@@ -28,6 +28,7 @@ from model.modes.script import (
     parse_switch,
 )
 from model.modes.spatial import MODES
+from model.protocol.baselines import PROTOCOLS
 from model.world.geometry import unit_heading
 from model.world.obstacles import parse_obstacles
 
@@ -191,6 +192,8 @@ KEYWORDS: tuple[Keyword, ...] = (
             int, in_scenario=False),
     Keyword("engine", "messages", "messages, or waves: lone joins applied in bulk",
             choice(ENGINES), "--engine", choices=ENGINES, in_scenario=False),
+    Keyword("protocol", "thesis", "thesis, or a baseline of Table 4.1: assigned, friends, "
+            "templates", choice(PROTOCOLS), "--protocol", choices=PROTOCOLS),
 )  # fmt: skip
 BY_NAME: dict[str, Keyword] = {k.name: k for k in KEYWORDS}
 DEFAULTS: dict[str, Any] = {k.name: k.default for k in KEYWORDS}

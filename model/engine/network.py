@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 from mesa.time.events import Event
 
 from model.engine.eventloop import EVENT_IDS
+from model.protocol.baselines.common import BaselineSignal
 from model.protocol.messages import Message
 from model.protocol.state import NOT_MESSAGES, Signal
 
@@ -21,7 +22,7 @@ if TYPE_CHECKING:
     from model.engine.reliable import ReliableLinks
 
 LATENCY_MODELS = ("constant", "uniform", "exponential")
-_NAMES = {signal: str(signal) for signal in Signal}
+_NAMES = {signal: str(signal) for signal in (*Signal, *BaselineSignal)}  # (issue 16)
 
 
 def make_latency_sampler(model: Model, latency: float, latency_model: str) -> Callable[[], float]:

@@ -1,0 +1,142 @@
+"""``friends``: Fredslund & Matarić 2002. Every agent knows the ids; the conductor (the smallest
+id) broadcasts the formation and the id list, and each agent keeps its friend (the agent ahead
+of it on its side, by id rank) at the place its rank requires (docs/baselines.md, "friends")."""
+
+from __future__ import annotations
+
+from bisect import bisect_left, insort
+from typing import TYPE_CHECKING, Any
+
+from model.protocol.baselines.common import (
+    LEADER_SLOT,
+    LEFT,
+    RIGHT,
+    BaselineController,
+    BaselineSignal,
+    Note,
+    Slot,
+)
+from model.protocol.state import Formation, Role, Status
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from model.protocol.agents import FormationAgent
+    from model.protocol.ledger import Ledger
+    from model.protocol.messages import Message
+
+S = BaselineSignal
+
+
+def rank_slot(formation: Formation, rank: int) -> Slot:
+    """The slot of the agent of this rank in the id order (0: the conductor)."""
+    if rank == 0:
+        return LEADER_SLOT
+    if formation is Formation.COLUMN:
+        return (RIGHT, rank)
+    return (RIGHT if rank % 2 else LEFT, (rank + 1) // 2)
+
+
+def rank_neighbours(formation: Formation, rank: int, size: int) -> tuple[int | None, int | None]:
+    """Ranks of the (left, right) neighbours of a rank among this many agents."""
+    if formation is Formation.COLUMN:
+        inward, outward = rank - 1, rank + 1
+        left = inward if rank > 0 else None
+        return (left, outward if outward < size else None)
+    if rank == 0:
+        return (2 if size > 2 else None, 1 if size > 1 else None)
+    inward = 0 if rank <= 2 else rank - 2
+    outward = rank + 2 if rank + 2 < size else None
+    return (outward, inward) if rank % 2 == 0 else (inward, outward)
+
+
+class Friends(BaselineController):
+    """The conductor-and-friends family (Fredslund & Matarić 2002)."""
+
+    name = "friends"
+
+    def __init__(self, send: Callable[[Message], None], ledger: Ledger) -> None:
+        super().__init__(send, ledger)
+        self.conductor = ledger.leader
+        self.ids: dict[FormationAgent, float] = {self.conductor: -1.0}  # the conductor's is least
+        self.present: list[FormationAgent] = [self.conductor]  # who the radio reaches
+        self.view: dict[FormationAgent, set[FormationAgent]] = {self.conductor: {self.conductor}}
+        # Each agent's view as its sorted ids (what it ranks itself by), and who holds each id.
+        self.order: dict[FormationAgent, list[float]] = {self.conductor: [-1.0]}
+        self.by_id: dict[float, FormationAgent] = {-1.0: self.conductor}
+        self.handlers = {S.HEARTBEAT: self._on_heartbeat, S.ID_LIST: self._on_list}
+
+    def discovered(self, agent: FormationAgent, member: FormationAgent, cause: Any) -> None:
+        """The newcomer broadcasts its id (one message to every agent present)."""
+        hw = float(agent.model.rng.random())  # its hardware id: a random rank among them
+        while hw in self.by_id:  # (ids are distinct)
+            hw = float(agent.model.rng.random())
+        self.ids[agent] = hw
+        self.by_id[hw] = agent
+        self.view[agent] = {agent}
+        self.order[agent] = [hw]
+        for other in self.present:
+            self.send(S.HEARTBEAT, agent, other, cause)
+        self.present.append(agent)
+
+    def switch(self, leader: FormationAgent, target: Formation, cause: Any) -> None:
+        """The conductor broadcasts the new formation with its id list."""
+        self.ledger.record_switch_start(leader)
+        leader.F = target
+        self._broadcast_list(cause)
+        self._derive(leader)
+
+    def _broadcast_list(self, cause: Any) -> None:
+        conductor = self.conductor
+        ordered = tuple(self.by_id[i] for i in self.order[conductor])
+        for other in ordered[1:]:
+            self.send(S.ID_LIST, conductor, other, cause, Note(ids=ordered, formation=conductor.F))
+
+    def _on_heartbeat(self, msg: Message) -> None:
+        agent = msg.receiver
+        self._learn(agent, (msg.sender,))
+        if agent is self.conductor:
+            self._broadcast_list(msg.cause)
+        if agent.SF is Status.IN_FORMATION:
+            self._derive(agent)
+
+    def _on_list(self, msg: Message) -> None:
+        agent, note = msg.receiver, msg.payload
+        self._learn(agent, note.ids)
+        agent.F = note.formation
+        newcomer = agent.SF is Status.FREE
+        slot = self._derive(agent)
+        if newcomer:
+            self.record_join(agent, slot[0])
+
+    def _learn(self, agent: FormationAgent, others: tuple[FormationAgent, ...]) -> None:
+        """Add ids to the agent's view (kept sorted)."""
+        view, order = self.view[agent], self.order[agent]
+        for other in others:
+            if other not in view:
+                view.add(other)
+                insort(order, self.ids[other])
+
+    def _derive(self, agent: FormationAgent) -> Slot:
+        """The agent's place from its own view: its rank, its friend, its neighbours."""
+        order = self.order[agent]
+        rank = bisect_left(order, self.ids[agent])
+        slot = rank_slot(agent.F, rank)
+        left, right = rank_neighbours(agent.F, rank, len(order))
+        by_id = self.by_id
+        if rank == 0:
+            agent.R = Role.LEADER
+        self.take_slot(
+            agent,
+            agent.F,
+            slot,
+            None if left is None else by_id[order[left]],
+            None if right is None else by_id[order[right]],
+        )
+        return slot
+
+    def friend_of(self, agent: FormationAgent) -> FormationAgent | None:
+        """The agent this one keeps at its angle: the one ahead of it on its side."""
+        if agent is self.conductor:
+            return None
+        return agent.right_n if agent.A.value == LEFT else agent.left_n
