@@ -1,0 +1,190 @@
+"""The baselines of Table 4.1 (docs/baselines.md): every run comes to rest, passes the at-rest
+invariants that apply to its shape, and its message counts match the method's formulas."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from model import FormationModel
+from model.protocol.baselines import violations
+from model.protocol.baselines.assigned import assign, slot_sets
+from model.protocol.baselines.common import slot_offset
+from model.protocol.baselines.friends import rank_neighbours, rank_slot
+from model.protocol.state import Formation
+
+PROFILE = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+METHODS = ("assigned", "friends", "templates")
+POLICIES = ("random", "leader", "left_end", "right_end", "alternate_ends")
+FORMATIONS = ("wedge", "line", "column")
+
+
+def runs(protocol: str | None = None, sequential: bool | None = None) -> st.SearchStrategy:
+    """Keywords of a run of a baseline: size, shape, arrival policy and timing, latency, loss."""
+    return st.fixed_dictionaries(
+        {
+            "protocol": st.sampled_from(METHODS) if protocol is None else st.just(protocol),
+            "n_agents": st.integers(1, 40),
+            "formation": st.sampled_from(FORMATIONS),
+            "arrival": st.sampled_from(POLICIES),
+            "sequential": st.booleans() if sequential is None else st.just(sequential),
+            "arrival_interval": st.sampled_from([0.0, 0.3, 1.0, 5.0]),
+            "latency_model": st.sampled_from(["constant", "uniform", "exponential"]),
+            "loss": st.sampled_from([0.0, 0.0, 0.1]),
+            "rng": st.integers(0, 2**16),
+        }
+    )
+
+
+def run(kwargs: dict) -> tuple[FormationModel, dict]:
+    model = FormationModel(**kwargs)
+    return model, model.run_to_rest()
+
+
+def by_signal(snap: dict, name: str) -> int:
+    return snap["metrics"]["messages_by_signal"].get(name, 0)
+
+
+@PROFILE
+@given(runs())
+def test_every_run_comes_to_rest_and_passes_the_invariants_that_apply(kwargs):
+    _, snap = run(kwargs)
+    assert snap["at_rest"], snap.get("not_at_rest")
+    assert violations(snap, kwargs["protocol"]) == []
+    assert snap["metrics"]["joins"] == kwargs["n_agents"] - 1
+    if kwargs["protocol"] != "templates" and kwargs["formation"] != "column":  # even sides
+        roles = [a["role"] for a in snap["agents"]]
+        assert abs(roles.count("left_follower") - roles.count("right_follower")) <= 1
+
+
+@PROFILE
+@given(runs("assigned"))
+def test_assigned_counts_every_round_by_its_signals(kwargs):
+    _, snap = run(kwargs)
+    joins = snap["joins"]
+    # one request per newcomer, forwarded once unless it met the leader; a reply per query
+    assert by_signal(snap, "Join request") == len(joins)
+    assert by_signal(snap, "Join forward") == sum(j["met_role"] != "leader" for j in joins)
+    assert by_signal(snap, "Position query") == by_signal(snap, "Position reply")
+    # the leader queries, in round k, the k agents it has placed before
+    assert by_signal(snap, "Position query") == sum(range(len(joins)))
+    assert by_signal(snap, "Assign") >= len(joins)  # every newcomer gets its slot
+
+
+@PROFILE
+@given(runs("assigned", sequential=True))
+def test_assigned_joins_one_at_a_time_cost_the_formula(kwargs):
+    kwargs.update(latency_model="constant", loss=0.0)
+    model, snap = run(kwargs)
+    assert model.controller.moves == 0  # least travel moves only the newcomer
+    sides = {"left": 0, "right": 0}
+    for j in snap["joins"]:
+        m = j["size_before"]
+        updated = 1 + (sides[j["side"]] > 0)  # the newcomer, and the old end of its side
+        forward = j["met_role"] != "leader"
+        assert j["messages"] == 1 + forward + 2 * (m - 1) + updated
+        sides[j["side"]] += 1
+
+
+@PROFILE
+@given(runs("friends"))
+def test_friends_broadcast_to_every_agent_present(kwargs):
+    _, snap = run(kwargs)
+    n = kwargs["n_agents"]
+    assert by_signal(snap, "Heartbeat") == n * (n - 1) // 2  # the k-th newcomer reaches k
+    if kwargs["sequential"]:  # the conductor's list reaches the k agents but itself
+        assert by_signal(snap, "Id list") == n * (n - 1) // 2
+        for j in snap["joins"]:
+            assert j["messages"] == 2 * j["size_before"]
+
+
+@PROFILE
+@given(runs("templates"))
+def test_templates_walk_to_the_end_of_the_side(kwargs):
+    _, snap = run(kwargs)
+    for j in snap["joins"]:
+        # request, one hop per member between the one met and the end, the attach answer
+        assert j["messages"] == 2 + (j["hops"] - 1 - j["met_index"])
+    assert by_signal(snap, "Attach request") == by_signal(snap, "Attach") == len(snap["joins"])
+
+
+@settings(max_examples=20, deadline=None)
+@given(
+    st.sampled_from(["assigned", "friends"]),
+    st.sampled_from(FORMATIONS),
+    st.sampled_from(FORMATIONS),
+    st.integers(2, 30),
+    st.integers(0, 1000),
+)
+def test_a_switch_costs_the_formula(protocol, start, target, n, seed):
+    if start == target:
+        return
+    model = FormationModel(
+        n_agents=n, formation=start, sequential=True, arrival_interval=1.0, rng=seed,
+        protocol=protocol,
+    )  # fmt: skip
+    model.run_to_rest()
+    before = model.network.total
+    model.order_switch(target)
+    snap = model.run_to_rest()
+    assert snap["formation"] == target and violations(snap, protocol) == []
+    cost = model.network.total - before
+    assert cost == (3 * (n - 1) if protocol == "assigned" else n - 1)
+    assert model.network.by_cause[("switch", 0)] == cost
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "says"),
+    [
+        ({"protocol": "templates", "switches": ["line@10"]}, "templates cannot switch"),
+        ({"protocol": "assigned", "engine": "waves"}, "assigned runs on the message engine"),
+        ({"protocol": "friends", "failures": 1}, "friends has no failure detection"),
+        ({"protocol": "friends", "leaves": 1}, "friends has no graceful leave"),
+        ({"protocol": "templates", "mode": "spatial", "arrival": None}, "templates has scripted"),
+        ({"protocol": "bully"}, "protocol 'bully': expected one of thesis, assigned"),
+    ],
+)
+def test_a_keyword_a_method_cannot_honour_is_refused_in_one_line(kwargs, says):
+    with pytest.raises(ValueError, match=says) as info:
+        FormationModel(n_agents=5, **kwargs)
+    assert "\n" not in str(info.value)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.sampled_from(FORMATIONS),
+    st.lists(st.tuples(st.floats(-6, 6), st.floats(-6, 6)), min_size=1, max_size=6),
+)
+def test_the_assignment_is_the_least_total_travel_over_balanced_slots(shape, points):
+    formation = Formation(shape)
+    slots, cost = assign(formation, points)
+    best = math.inf
+    for options in slot_sets(formation, len(points)):
+        for perm in itertools.permutations(options):
+            travel = sum(
+                math.dist(p, slot_offset(formation, s)) for p, s in zip(points, perm, strict=True)
+            )
+            best = min(best, travel)
+    assert cost == pytest.approx(best, abs=1e-9)
+    sides = [s[0] for s in slots]
+    if formation is not Formation.COLUMN:
+        assert abs(sides.count("left") - sides.count("right")) <= 1
+    assert len(set(slots)) == len(slots)
+
+
+@given(st.sampled_from(FORMATIONS), st.integers(1, 60))
+def test_id_ranks_give_one_chain_of_distinct_slots(shape, size):
+    formation = Formation(shape)
+    slots = [rank_slot(formation, r) for r in range(size)]
+    assert len(set(slots)) == size
+    links = [rank_neighbours(formation, r, size) for r in range(size)]
+    for r, (left, right) in enumerate(links):  # a link one way is a link back
+        assert left is None or links[left][1] == r
+        assert right is None or links[right][0] == r
+    offsets = np.array([slot_offset(formation, s) for s in slots])
+    assert np.unique(offsets, axis=0).shape[0] == size
