@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 from matplotlib.figure import Figure
 
-from analysis import plots
+from analysis import plots, table41
 from analysis.figures import CAPTIONS, write_figures
 from analysis.fits import LEVEL
 from analysis.growth import QUANTITIES
@@ -208,7 +208,9 @@ def write_report(folder: str | Path, out: str | Path) -> Path:
         raise ValueError(f"{str(folder)!r} holds no finished runs yet")
     staging = Path(tempfile.mkdtemp(prefix=".report-", dir=_nearest_existing(out)))
     try:
-        blocks = build(results, folder, staging)
+        measured = table41.blocks(results, staging) if table41.applies(results) else []
+        blocks = build(table41.thesis_only(results) if measured else results, folder, staging)
+        blocks[2:2] = measured  # (issue 16: after the title and the description)
         (staging / "report.md").write_text(to_markdown(blocks), encoding="utf-8")
         (staging / "report.html").write_text(to_html(blocks), encoding="utf-8")
         _move_into(staging, out)

@@ -82,6 +82,15 @@ def side_meter(model: FormationModel) -> list[int]:
     return worst
 
 
+def cause_totals(model: FormationModel) -> dict[str, int]:
+    """Messages sent for switches and for balance maneuvers (by the Network's causes)."""
+    totals = {"switch_messages": 0, "balance_messages": 0}
+    for (kind, _), count in model.network.by_cause.items():
+        if f"{kind}_messages" in totals:
+            totals[f"{kind}_messages"] += count
+    return totals
+
+
 def run_one(spec: RunSpec) -> dict[str, Any]:
     """Run one spec to rest: its runs row and join rows, or its error row. Never raises."""
     started = time.perf_counter()
@@ -115,6 +124,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
             "side_difference": side_difference(snapshot),
             "side_difference_max": max(worst[0], side_difference(snapshot)),
             "moves": float(getattr(model.controller, "moves", math.nan)),  # baselines only
+            **cause_totals(model),
             "final_formation": snapshot["formation"],
             "end_time": snapshot["time"],
             "at_rest": snapshot["at_rest"],

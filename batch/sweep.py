@@ -14,6 +14,10 @@ switches = [[], ["line@200", "wedge@400"]]   # switch scripts: a list of scripts
 
 [seeds_by.arrival]          # optional: these values run with their own seeds instead
 leader = 1                  # (a policy that draws no random number needs one seed)
+
+[[exclude]]                 # optional: grid points left out, each table a pattern: a point
+protocol = "templates"      # matching every key is dropped (a list of names: any of them;
+switches = ["line@200"]     # for switches, the value is one script)
 ```
 
 Runs come costliest first (batch.cost), so the biggest start early and the workers finish
@@ -36,7 +40,9 @@ from batch.cost import expected_cost
 from model import FormationModel
 from model import params as keywords
 
-TOP_KEYS = ("description", "seeds", "seeds_by", "time_limit", "max_time", "parameters")
+TOP_KEYS = (
+    *("description", "seeds", "seeds_by", "time_limit", "max_time", "parameters", "exclude"),
+)
 NOT_SWEPT = ("self", "events", "trace", "rng")
 DEFAULTS: dict[str, Any] = {
     name: value for name, value in keywords.DEFAULTS.items() if name not in NOT_SWEPT
@@ -110,6 +116,7 @@ class Sweep:
     max_time: float | None
     source: str  # the TOML text
     seeds_by: dict[str, dict[str, tuple[int, ...]]] = field(default_factory=dict)
+    exclude: tuple[dict[str, Any], ...] = ()  # patterns of grid points left out
 
     def __len__(self) -> int:
         return sum(len(seeds) for _, seeds in self.combinations())
@@ -119,6 +126,8 @@ class Sweep:
         keys = list(self.grid)
         for combo in itertools.product(*(self.grid[k] for k in keys)):
             params = {**DEFAULTS, **dict(zip(keys, combo, strict=True))}
+            if any(_matches(params, pattern) for pattern in self.exclude):
+                continue
             if params["mode"] == "spatial" and "arrival" not in self.grid:
                 params["arrival"] = None  # free agents find the formation themselves
             yield params, self.seeds_of(params)
@@ -144,6 +153,34 @@ class Sweep:
             frozen = tuple((k, _freeze(params[k])) for k in PARAMETER_KEYS)
             for seed in seeds:
                 yield RunSpec(frozen, seed, self.max_time, self.time_limit)
+
+
+def _matches(params: Mapping[str, Any], pattern: Mapping[str, Any]) -> bool:
+    """Whether a grid point matches an exclude pattern on every key it names."""
+    for key, wanted in pattern.items():
+        value = canonical(params[key])
+        if key != "switches" and isinstance(wanted, list):
+            if value not in [canonical(w) for w in wanted]:
+                return False
+        else:
+            script = key == "switches" and isinstance(wanted, str)
+            if value != canonical([wanted] if script else wanted):
+                return False
+    return True
+
+
+def _parse_exclude(value: Any, name: str) -> tuple[dict[str, Any], ...]:
+    """[[exclude]] tables: patterns of parameter values, each key a sweep parameter."""
+    if not isinstance(value, list) or not all(isinstance(t, dict) and t for t in value):
+        raise ValueError(f"{name}: exclude {value!r}: expected [[exclude]] tables of parameters")
+    for i, table in enumerate(value):
+        unknown = sorted(set(table) - set(PARAMETER_KEYS))
+        if unknown:
+            raise ValueError(
+                f"{name}: exclude[{i}]: unknown parameter {unknown[0]!r}; "
+                f"allowed: {', '.join(PARAMETER_KEYS)}"
+            )
+    return tuple(value)
 
 
 def _freeze(value: Any) -> Any:
@@ -242,7 +279,8 @@ def parse_sweep(text: str, name: str = "sweep") -> Sweep:
     description = data.get("description", "")
     if not isinstance(description, str):
         raise ValueError(f"{name}: description {description!r}: expected a string")
-    sweep = Sweep(name, description, grid, seeds, limit, horizon, text, seeds_by)
+    exclude = _parse_exclude(data.get("exclude", []), name)
+    sweep = Sweep(name, description, grid, seeds, limit, horizon, text, seeds_by, exclude)
     _check_combinations(sweep)  # (seeds_of raises if two seeds_by entries disagree on a run)
     return sweep
 

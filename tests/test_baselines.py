@@ -188,3 +188,15 @@ def test_id_ranks_give_one_chain_of_distinct_slots(shape, size):
         assert right is None or links[right][0] == r
     offsets = np.array([slot_offset(formation, s) for s in slots])
     assert np.unique(offsets, axis=0).shape[0] == size
+
+
+def test_the_baselines_sweep_leaves_out_what_a_method_cannot_run():
+    from batch.sweep import load_sweep, resolve_sweep
+
+    sweep = load_sweep(resolve_sweep("baselines"))
+    points = [p for p, _ in sweep.combinations()]
+    assert {p["protocol"] for p in points} == {"thesis", "assigned", "friends", "templates"}
+    assert max(p["n_agents"] for p in points) == 512
+    assert not [p for p in points if p["protocol"] == "templates" and p["switches"]]
+    assert not [p for p in points if p["loss"] and (p["switches"] or p["arrival"] != "random")]
+    assert {p["arrival"] for p in points if p["switches"]} == {"random"}

@@ -46,17 +46,39 @@ def slot_sets(formation: Formation, followers: int) -> list[list[Slot]]:
 
 
 def assign(formation: Formation, positions: list[tuple[float, float]]) -> tuple[list[Slot], float]:
-    """Each agent's slot (least total travel over the balanced slot sets) and the cost."""
+    """Each agent's slot (least total travel over the balanced slot sets) and the cost.
+
+    An agent already on a slot of the new set keeps it: with distances as costs (a metric),
+    swapping it back onto its own slot never adds travel (triangle inequality), so the agents
+    left over are solved alone, exactly, by ``linear_sum_assignment``.
+    """
     best: tuple[list[Slot], float] | None = None
     points = np.asarray(positions, dtype=float).reshape(-1, 2)
     for slots in slot_sets(formation, len(positions)):
         targets = np.asarray([slot_offset(formation, s) for s in slots], dtype=float)
-        cost = np.linalg.norm(points[:, None, :] - targets[None, :, :], axis=2)
-        rows, cols = linear_sum_assignment(cost)
-        total = float(cost[rows, cols].sum())
-        chosen = [slots[c] for c in cols[np.argsort(rows)]]
+        free = {key: j for j, key in enumerate(map(tuple, np.round(targets, 9).tolist()))}
+        chosen: list[int] = [-1] * len(points)
+        for i, key in enumerate(map(tuple, np.round(points, 9).tolist())):
+            j = free.pop(key, None)  # an agent on a slot of the new set keeps it
+            if j is not None:
+                chosen[i] = j
+        fixed = [i for i, c in enumerate(chosen) if c >= 0]
+        rest = [i for i, c in enumerate(chosen) if c < 0]
+        open_slots = sorted(free.values())
+        total = 0.0
+        if fixed:
+            moved = points[fixed] - targets[[chosen[i] for i in fixed]]
+            total = float(np.linalg.norm(moved, axis=1).sum())
+        if rest:
+            cost = np.linalg.norm(
+                points[rest][:, None, :] - targets[open_slots][None, :, :], axis=2
+            )
+            rows, cols = linear_sum_assignment(cost)
+            total += float(cost[rows, cols].sum())
+            for r, c in zip(rows, cols, strict=True):
+                chosen[rest[r]] = open_slots[c]
         if best is None or total < best[1] - 1e-9:  # a tie keeps the longer right side
-            best = (chosen, total)
+            best = ([slots[c] for c in chosen], total)
     assert best is not None
     return best
 

@@ -102,20 +102,27 @@ class Friends(BaselineController):
 
     def _on_list(self, msg: Message) -> None:
         agent, note = msg.receiver, msg.payload
-        self._learn(agent, note.ids)
-        agent.F = note.formation
+        grew = self._learn(agent, note.ids)
         newcomer = agent.SF is Status.FREE
+        if not (grew or newcomer or agent.F is not note.formation):
+            return  # nothing new: its place stands
+        agent.F = note.formation
         slot = self._derive(agent)
         if newcomer:
             self.record_join(agent, slot[0])
 
-    def _learn(self, agent: FormationAgent, others: tuple[FormationAgent, ...]) -> None:
-        """Add ids to the agent's view (kept sorted)."""
+    def _learn(self, agent: FormationAgent, others: tuple[FormationAgent, ...]) -> bool:
+        """Add ids to the agent's view (kept sorted); True if it grew."""
         view, order = self.view[agent], self.order[agent]
+        if view.issuperset(others):
+            return False
+        grew = False
         for other in others:
             if other not in view:
                 view.add(other)
                 insort(order, self.ids[other])
+                grew = True
+        return grew
 
     def _derive(self, agent: FormationAgent) -> Slot:
         """The agent's place from its own view: its rank, its friend, its neighbours."""
