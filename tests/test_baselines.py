@@ -200,3 +200,13 @@ def test_the_baselines_sweep_leaves_out_what_a_method_cannot_run():
     assert not [p for p in points if p["protocol"] == "templates" and p["switches"]]
     assert not [p for p in points if p["loss"] and (p["switches"] or p["arrival"] != "random")]
     assert {p["arrival"] for p in points if p["switches"]} == {"random"}
+
+
+def test_templates_refuses_a_switch_ordered_at_run_time_and_stays_at_rest():
+    model = FormationModel(n_agents=6, protocol="templates", rng=3)
+    model.run_to_rest()
+    with pytest.raises(ValueError, match="templates cannot switch") as info:
+        model.order_switch("line")
+    assert "\n" not in str(info.value)
+    snap = model.run_to_rest()
+    assert snap["formation"] == "wedge" and violations(snap, "templates") == []

@@ -57,9 +57,8 @@ def check_protocol(protocol: Any, **keywords: Any) -> str:
         raise ValueError(f"protocol {protocol!r}: expected one of {', '.join(PROTOCOLS)}")
     for name, refused, lacks in _LACKS.get(protocol, ()):
         if name in keywords and refused(keywords[name]):
-            raise ValueError(
-                f"{name} {keywords[name]!r} with protocol {protocol!r}: {protocol} {lacks}"
-            )
+            given = name if keywords[name] is True else f"{name} {keywords[name]!r}"
+            raise ValueError(f"{given} with protocol {protocol!r}: {protocol} {lacks}")
     return protocol
 
 

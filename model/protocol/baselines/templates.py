@@ -45,8 +45,8 @@ class Templates(BaselineController):
         self.send(S.ATTACH_REQUEST, agent, member, cause, note)
 
     def switch(self, leader: FormationAgent, target: Formation, cause: Any) -> None:
-        """Refused when the model is built (templates cannot switch); never reached."""
-        raise ValueError("protocol 'templates' cannot switch formations")
+        """Refused: a script is refused when the model is built, an order_switch here."""
+        raise ValueError(f"order_switch({str(target)!r}): templates cannot switch formations")
 
     def _side_for(self, member: FormationAgent, note: Note) -> str:
         """The side whose free point the newcomer reaches first, seen from the member it is at."""
