@@ -66,9 +66,20 @@ def applies(results: Results) -> bool:
     return "protocol" in runs and runs["protocol"].nunique() > 1
 
 
+def _no_failure(runs: pd.DataFrame) -> pd.Series:
+    return runs["failures"] == 0 if "failures" in runs else pd.Series(True, index=runs.index)
+
+
 def _plain(runs: pd.DataFrame) -> pd.DataFrame:
-    keep = (runs["loss"] == 0) & (runs["switches"].fillna("") == "")
+    keep = (runs["loss"] == 0) & (runs["switches"].fillna("") == "") & _no_failure(runs)
     return runs[keep].assign(messages_per_join=runs["messages_total"] / (runs["n_agents"] - 1))
+
+
+def _failed(runs: pd.DataFrame) -> pd.DataFrame:
+    """Runs with one failure once assembled (no loss, no switch)."""
+    if "failures" not in runs:
+        return runs.iloc[0:0]
+    return runs[(runs["failures"] > 0) & (runs["loss"] == 0)]
 
 
 def thesis_only(results: Results) -> Results:
@@ -77,7 +88,7 @@ def thesis_only(results: Results) -> Results:
     if "protocol" in runs:
         runs = runs[runs["protocol"] == "thesis"]
     if "loss" in runs:
-        runs = runs[(runs["loss"] == 0) & (runs["switches"].fillna("") == "")]
+        runs = runs[(runs["loss"] == 0) & (runs["switches"].fillna("") == "") & _no_failure(runs)]
     keys = set(runs["run_key"])
     joins = results.joins
     if len(joins):
@@ -179,7 +190,7 @@ def balance_table(runs: pd.DataFrame) -> pd.DataFrame:
 
 def loss_table(runs: pd.DataFrame) -> pd.DataFrame:
     """What 5% (or the sweep's) message loss does at the largest n: messages, resends, time."""
-    lossy = runs[(runs["loss"] > 0) & (runs["switches"].fillna("") == "")]
+    lossy = runs[(runs["loss"] > 0) & (runs["switches"].fillna("") == "") & _no_failure(runs)]
     if lossy.empty:
         return pd.DataFrame()
     top = int(lossy["n_agents"].max())
@@ -204,6 +215,35 @@ def loss_table(runs: pd.DataFrame) -> pd.DataFrame:
                 "runs valid": f"{int((b['violations'] == '').sum())}/{len(b)}",
             }
         )
+    return pd.DataFrame(rows)
+
+
+def heal_table(runs: pd.DataFrame) -> pd.DataFrame:
+    """The cost to heal one failure, of a random member and of the leader, per method."""
+    failed = _failed(runs)
+    if failed.empty:
+        return pd.DataFrame()
+    rows = []
+    for target in ("random", "leader"):
+        part = failed[failed["fail_target"] == target]
+        if part.empty:
+            continue
+        top = int(part["n_agents"].max())
+        start = _start(part)
+        for method in _methods(part):
+            mine = part[part["protocol"] == method]
+            at = mine[mine["n_agents"] == top]
+            rows.append(
+                {
+                    "failed member": "the leader" if target == "leader" else "a random member",
+                    "method": method,
+                    f"heal messages at n = {top}": round(float(at["heal_messages"].mean()), 1),
+                    "heal messages: growth": _exponent(mine, "heal_messages", start),
+                    f"heal time at n = {top}": round(float(at["heal_time"].mean()), 1),
+                    "heal time: growth": _exponent(mine, "heal_time", start),
+                    "heals valid": f"{int(mine['heals_valid'].sum())}/{len(mine)}",
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -234,7 +274,7 @@ def figure(runs: pd.DataFrame, column: str, title: str, unit: str) -> Figure | N
     ax.set_ylabel(unit)
     ax.grid(True, which="both", color="#EEEEEE")
     ax.legend(fontsize=8, frameon=False)
-    ax.set_title(f"{title} (random arrivals; log-log)")
+    ax.set_title(f"{title} (random arrivals; log-log)", fontsize=10)
     fig.tight_layout()
     return fig
 
@@ -291,6 +331,20 @@ def blocks(results: Results, out: Path) -> list[Block]:
         Block("h2", "Table 4.1, measured: balance per arrival policy"),
         Block("table", table=balance_table(runs)),
     ]
+    heals = heal_table(runs)
+    if not heals.empty:
+        found += [
+            Block("h2", "Table 4.1, measured: the cost to heal a failure"),
+            Block(
+                "p",
+                "One member fails once the formation has assembled (random arrivals): its "
+                "neighbours notice at the first missed beacon deadline (the same beacons and "
+                "timeout for every method), and the heal runs until the formation is at rest "
+                "again. templates has no heal and is left out; assigned elects a new leader by "
+                "the bully algorithm.",
+            ),
+            Block("table", table=heals),
+        ]
     lossy = loss_table(runs)
     if not lossy.empty:
         found += [Block("h2", "Table 4.1, measured: message loss"), Block("table", table=lossy)]
@@ -299,6 +353,13 @@ def blocks(results: Results, out: Path) -> list[Block]:
         if fig is not None:
             image = plots.save(fig, out, f"table41_{column}")
             found.append(Block("figure", f"{title} against n, per method", image=image))
+    failed = _failed(runs)
+    for target, who in (("random", "a random member"), ("leader", "the leader")):
+        part = failed[(failed["fail_target"] == target) & (failed["arrival"] == "random")]
+        fig = figure(part, "heal_messages", f"heal messages, {who} failed", "messages")
+        if fig is not None:
+            image = plots.save(fig, out, f"table41_heal_{target}")
+            found.append(Block("figure", f"messages to heal when {who} fails", image=image))
     switched = runs[(runs["switches"].fillna("") != "") & (runs["loss"] == 0)]
     fig = figure(switched[switched["arrival"] == "random"], "switch_messages", "switch cost",
                  "messages")  # fmt: skip

@@ -187,7 +187,7 @@ class FormationModel(Model):
         switched = any(e.switch is not None for e in script)
         protocol = check_protocol(
             protocol, engine=engine, mode=mode, failures=failures, leaves=leaves,
-            departures=len(departures), switches=switched,
+            departures=len(departures), switches=switched, loss=loss, latency_model=latency_model,
         )  # fmt: skip
         check_losses(len(departures) + failures + leaves, n_free)
         if engine == "waves" and (loss or failures or leaves or departures):

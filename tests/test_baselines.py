@@ -143,8 +143,13 @@ def test_a_switch_costs_the_formula(protocol, start, target, n, seed):
     [
         ({"protocol": "templates", "switches": ["line@10"]}, "templates cannot switch"),
         ({"protocol": "assigned", "engine": "waves"}, "assigned runs on the message engine"),
-        ({"protocol": "friends", "failures": 1}, "friends has no failure detection"),
+        ({"protocol": "templates", "failures": 1}, "templates has no heal"),
         ({"protocol": "friends", "leaves": 1}, "friends has no graceful leave"),
+        ({"protocol": "assigned", "failures": 1, "loss": 0.1}, "needs loss-free links"),
+        (
+            {"protocol": "assigned", "failures": 1, "latency_model": "exponential"},
+            "needs bounded latency",
+        ),
         ({"protocol": "templates", "mode": "spatial", "arrival": None}, "templates has scripted"),
         ({"protocol": "bully"}, "protocol 'bully': expected one of thesis, assigned"),
     ],
@@ -210,3 +215,44 @@ def test_templates_refuses_a_switch_ordered_at_run_time_and_stays_at_rest():
     assert "\n" not in str(info.value)
     snap = model.run_to_rest()
     assert snap["formation"] == "wedge" and violations(snap, "templates") == []
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.sampled_from(["assigned", "friends"]),
+    st.sampled_from(FORMATIONS),
+    st.integers(3, 24),
+    st.integers(1, 3),
+    st.sampled_from(["random", "leader", "left_end", "right_end"]),
+    st.sampled_from(["constant", "uniform"]),
+    st.integers(0, 2**16),
+)
+def test_a_failure_heals_to_a_valid_formation_at_its_cost(
+    protocol, shape, n, failures, target, latency_model, seed
+):
+    failures = min(failures, n - 2)
+    if failures < 1:
+        return
+    model = FormationModel(
+        n_agents=n, formation=shape, arrival_interval=2.0, latency_model=latency_model,
+        failures=failures, fail_target=target, rng=seed, protocol=protocol,
+    )  # fmt: skip
+    snap = model.run_to_rest()
+    assert snap["at_rest"] and violations(snap, protocol) == []
+    heals = snap["heals"]
+    assert len(heals) == failures and all(h["valid"] for h in heals)
+    leaders = [h for h in heals if h["role"] == "leader"]
+    if protocol == "assigned":
+        assert by_signal(snap, "Position query") == by_signal(snap, "Position reply")
+        assert model.controller.elections == len(leaders)
+        # the coordinator tells every member but itself
+        assert by_signal(snap, "Coordinator") == sum(h["size_before"] - 2 for h in leaders)
+        for h in heals:
+            if h["role"] != "leader":  # reports, positions of the m - 2 followers, assigns
+                m = h["size_before"]
+                assert 2 * (m - 2) <= h["messages"] <= 2 + 2 * (m - 2) + (m - 2)
+    else:
+        for h in heals:  # up to two reports, then the list to all m - 2 but the conductor
+            m = h["size_before"]
+            low = m - 2
+            assert low <= h["messages"] <= (low if h["role"] == "leader" else low + 2)

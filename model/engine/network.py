@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 from mesa.time.events import Event
 
 from model.engine.eventloop import EVENT_IDS
-from model.protocol.baselines.common import BaselineSignal
+from model.protocol.baselines.common import UNCOUNTED, BaselineSignal
 from model.protocol.messages import Message
 from model.protocol.state import NOT_MESSAGES, Signal
 
@@ -23,6 +23,7 @@ if TYPE_CHECKING:
 
 LATENCY_MODELS = ("constant", "uniform", "exponential")
 _NAMES = {signal: str(signal) for signal in (*Signal, *BaselineSignal)}  # (issue 16)
+_NOT_COUNTED = NOT_MESSAGES | UNCOUNTED  # (issue 16: a baseline's own timers)
 
 
 def make_latency_sampler(model: Model, latency: float, latency_model: str) -> Callable[[], float]:
@@ -120,7 +121,7 @@ class Network:
             self._link_clock[link] = due
         heappush(self._queue, (due, next(self._seq), message))
         signal = message.signal
-        if signal not in NOT_MESSAGES:
+        if signal not in _NOT_COUNTED:
             self.total += 1
             self.signal_counts[_NAMES[signal]] += 1
             self.cause_counts[message.cause] += 1

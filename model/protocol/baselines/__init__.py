@@ -42,13 +42,23 @@ _LACKS: dict[str, tuple[tuple[str, Callable[[Any], bool], str], ...]] = {
     name: (
         ("engine", lambda v: v != "messages", "runs on the message engine only"),
         ("mode", lambda v: v != "scripted", "has scripted arrivals only (no beacon search)"),
-        ("failures", bool, "has no failure detection or heal in this model"),
         ("leaves", bool, "has no graceful leave in this model"),
-        ("departures", bool, "has no failure detection or heal in this model"),
+        ("departures", bool, "takes failures by the failures keyword only"),
     )
     for name in BASELINES
 }
-_LACKS["templates"] += (("switches", bool, "cannot switch formations (Table 4.1)"),)
+_LACKS["templates"] += (
+    ("switches", bool, "cannot switch formations (Table 4.1)"),
+    ("failures", bool, "has no heal: a gap in a chain of attachment points stays open"),
+)
+#: What the failures of a method need: (keyword, test of its value, why).
+_FAILURES_NEED: dict[str, tuple[tuple[str, Callable[[Any], bool], str], ...]] = {
+    "assigned": (
+        ("loss", bool, "its bully election waits by a timeout, which needs loss-free links"),
+        ("latency_model", lambda v: v == "exponential",
+         "its bully election waits by a timeout, which needs bounded latency"),
+    ),
+}  # fmt: skip
 
 
 def check_protocol(protocol: Any, **keywords: Any) -> str:
@@ -59,6 +69,12 @@ def check_protocol(protocol: Any, **keywords: Any) -> str:
         if name in keywords and refused(keywords[name]):
             given = name if keywords[name] is True else f"{name} {keywords[name]!r}"
             raise ValueError(f"{given} with protocol {protocol!r}: {protocol} {lacks}")
+    if keywords.get("failures"):
+        for name, refused, why in _FAILURES_NEED.get(protocol, ()):
+            if name in keywords and refused(keywords[name]):
+                raise ValueError(
+                    f"failures with {name} {keywords[name]!r} and protocol {protocol!r}: {why}"
+                )
     return protocol
 
 

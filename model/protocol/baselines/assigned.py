@@ -22,7 +22,7 @@ from model.protocol.baselines.common import (
     chain_links,
     slot_offset,
 )
-from model.protocol.state import Formation, Status
+from model.protocol.state import Formation, Role, Signal, Status
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -32,6 +32,9 @@ if TYPE_CHECKING:
     from model.protocol.messages import Message
 
 S = BaselineSignal
+#: The election timeout, in hops of a self-addressed timer: 8 latencies at least 0.5 each, more
+#: than the round trip of an election and its answer (at most 3 latencies, uniform model).
+ELECTION_HOPS = 8
 
 
 def slot_sets(formation: Formation, followers: int) -> list[list[Slot]]:
@@ -113,7 +116,16 @@ class Assigned(BaselineController):
             S.POSITION_QUERY: self._on_query,
             S.POSITION_REPLY: self._on_reply,
             S.ASSIGN: self._on_assign,
+            Signal.SILENCE: self._on_silence,
+            S.FAILURE_REPORT: self._on_report,
+            S.ELECTION: self._on_election,
+            S.ELECTION_ANSWER: self._on_answer,
+            S.ELECTION_TIMER: self._on_timer,
+            S.COORDINATOR: self._on_coordinator,
         }
+        self.electing: dict[FormationAgent, bool] = {}  # an election under way: answered yet?
+        self.failed: set[FormationAgent] = set()
+        self.elections = 0
 
     def discovered(self, agent: FormationAgent, member: FormationAgent, cause: Any) -> None:
         """The newcomer asks the member it met to join, telling where it is."""
@@ -189,3 +201,82 @@ class Assigned(BaselineController):
         self.take_slot(agent, note.formation, note.slot, note.left, note.right)
         if newcomer:
             self.record_join(agent, note.slot[0])
+
+    # --- failures (docs/baselines.md, "assigned", heal) ----------------------------------
+    def _on_silence(self, msg: Message) -> None:
+        """A neighbour has missed a member's beacon: report it, or elect if it was the leader."""
+        agent, failed = msg.receiver, msg.sender
+        if failed is self.leader:
+            self._elect(agent, msg.cause)
+        elif agent is self.leader:
+            self._lost(failed, msg.cause)
+        else:
+            self.send(S.FAILURE_REPORT, agent, self.leader, msg.cause, Note(agent=failed))
+
+    def _on_report(self, msg: Message) -> None:
+        self._lost(msg.payload.agent, msg.cause)
+
+    def _lost(self, failed: FormationAgent, cause: Any) -> None:
+        """The leader drops a failed follower from its book and reassigns the rest."""
+        if failed in self.failed:
+            return  # (its other neighbour reported it too)
+        self.failed.add(failed)
+        self.book.pop(failed, None)
+        self.queue.append(Round("heal", cause))
+        self._next_round()
+
+    def _elect(self, agent: FormationAgent, cause: Any) -> None:
+        """Bully: ask every higher id; whoever hears no answer in time is the coordinator."""
+        if agent in self.electing:
+            return
+        self.electing[agent] = False
+        for other in self._roster_all():
+            if other.unique_id > agent.unique_id:
+                self.send(S.ELECTION, agent, other, cause)
+        self.send(S.ELECTION_TIMER, agent, agent, cause, Note(extra={"hops": ELECTION_HOPS}))
+
+    def _roster_all(self) -> list[FormationAgent]:
+        """The ids an agent knows: every member's, the failed leader's included."""
+        return [self.leader, *self.book]
+
+    def _on_election(self, msg: Message) -> None:
+        self.send(S.ELECTION_ANSWER, msg.receiver, msg.sender, msg.cause)
+        self._elect(msg.receiver, msg.cause)
+
+    def _on_answer(self, msg: Message) -> None:
+        if msg.receiver in self.electing:
+            self.electing[msg.receiver] = True
+
+    def _on_timer(self, msg: Message) -> None:
+        agent, hops = msg.receiver, msg.payload.extra["hops"] - 1
+        if hops > 0:
+            self.send(S.ELECTION_TIMER, agent, agent, msg.cause, Note(extra={"hops": hops}))
+            return
+        if self.electing.get(agent) is False:  # no higher id answered: it leads
+            self._take_over(agent, msg.cause)
+
+    def _take_over(self, agent: FormationAgent, cause: Any) -> None:
+        """The coordinator tells every other member, takes the leader's slot and reassigns."""
+        old = self.leader
+        self.failed.add(old)
+        others = [a for a in self.book if a is not agent]
+        for other in others:
+            self.send(S.COORDINATOR, agent, other, cause)
+        self.electing.clear()
+        self.elections += 1
+        self.leader = agent
+        self.ledger.note_takeover(agent)
+        agent.R = Role.LEADER
+        self.take_slot(agent, self.formation, ("leader", 0), None, None)
+        self.book = {a: None for a in others}  # the book died with the old leader
+        self.round = None
+        self.queue.clear()
+        self.queue.append(Round("heal", cause))
+        self._next_round()
+
+    def _on_coordinator(self, msg: Message) -> None:
+        self.electing.pop(msg.receiver, None)
+
+    def metrics(self) -> dict[str, Any]:
+        """Slot changes of placed members, and elections held."""
+        return {"moves": self.moves, "elections": self.elections}

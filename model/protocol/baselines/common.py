@@ -24,7 +24,7 @@ Slot = tuple[str, int]
 LEADER_SLOT: Slot = ("leader", 0)
 
 
-class BaselineSignal(StrEnum):
+class BaselineSignal(StrEnum):  # (ELECTION_TIMER is no message: see UNCOUNTED)
     """The messages of the baseline protocols (their names are the Network's tally keys)."""
 
     # assigned (docs/baselines.md, "assigned")
@@ -33,6 +33,11 @@ class BaselineSignal(StrEnum):
     POSITION_QUERY = "Position query"
     POSITION_REPLY = "Position reply"
     ASSIGN = "Assign"
+    FAILURE_REPORT = "Failure report"
+    ELECTION = "Election"
+    ELECTION_ANSWER = "Election answer"
+    COORDINATOR = "Coordinator"
+    ELECTION_TIMER = "Election timer"  # a timeout an agent sets itself: never counted
     # friends
     HEARTBEAT = "Heartbeat"
     ID_LIST = "Id list"
@@ -40,6 +45,10 @@ class BaselineSignal(StrEnum):
     ATTACH_REQUEST = "Attach request"
     ATTACH_FORWARD = "Attach forward"
     ATTACH = "Attach"
+
+
+#: Baseline signals that are no message between agents (the Network does not count them).
+UNCOUNTED = frozenset({BaselineSignal.ELECTION_TIMER})
 
 
 @dataclass(slots=True)

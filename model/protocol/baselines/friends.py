@@ -16,7 +16,7 @@ from model.protocol.baselines.common import (
     Note,
     Slot,
 )
-from model.protocol.state import Formation, Role, Status
+from model.protocol.state import Formation, Role, Signal, Status
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -64,7 +64,12 @@ class Friends(BaselineController):
         # Each agent's view as its sorted ids (what it ranks itself by), and who holds each id.
         self.order: dict[FormationAgent, list[float]] = {self.conductor: [-1.0]}
         self.by_id: dict[float, FormationAgent] = {-1.0: self.conductor}
-        self.handlers = {S.HEARTBEAT: self._on_heartbeat, S.ID_LIST: self._on_list}
+        self.handlers = {
+            S.HEARTBEAT: self._on_heartbeat,
+            S.ID_LIST: self._on_list,
+            Signal.SILENCE: self._on_silence,
+            S.FAILURE_REPORT: self._on_report,
+        }
 
     def discovered(self, agent: FormationAgent, member: FormationAgent, cause: Any) -> None:
         """The newcomer broadcasts its id (one message to every agent present)."""
@@ -86,11 +91,13 @@ class Friends(BaselineController):
         self._broadcast_list(cause)
         self._derive(leader)
 
-    def _broadcast_list(self, cause: Any) -> None:
+    def _broadcast_list(self, cause: Any, replace: bool = False) -> None:
         conductor = self.conductor
         ordered = tuple(self.by_id[i] for i in self.order[conductor])
+        extra = {"replace": True} if replace else {}
         for other in ordered[1:]:
-            self.send(S.ID_LIST, conductor, other, cause, Note(ids=ordered, formation=conductor.F))
+            note = Note(ids=ordered, formation=conductor.F, extra=extra)
+            self.send(S.ID_LIST, conductor, other, cause, note)
 
     def _on_heartbeat(self, msg: Message) -> None:
         agent = msg.receiver
@@ -102,9 +109,11 @@ class Friends(BaselineController):
 
     def _on_list(self, msg: Message) -> None:
         agent, note = msg.receiver, msg.payload
+        if note.extra.get("replace"):  # after a failure: the conductor's list is the list
+            self._forget(agent, set(self.view[agent]) - set(note.ids))
         grew = self._learn(agent, note.ids)
         newcomer = agent.SF is Status.FREE
-        if not (grew or newcomer or agent.F is not note.formation):
+        if not (grew or newcomer or agent.F is not note.formation or note.extra):
             return  # nothing new: its place stands
         agent.F = note.formation
         slot = self._derive(agent)
@@ -147,3 +156,40 @@ class Friends(BaselineController):
         if agent is self.conductor:
             return None
         return agent.right_n if agent.A.value == LEFT else agent.left_n
+
+    # --- failures (docs/baselines.md, "friends", heal) -----------------------------------
+    def _forget(self, agent: FormationAgent, gone: set[FormationAgent]) -> None:
+        """Drop ids from the agent's view."""
+        for other in gone:
+            self.view[agent].discard(other)
+            self.order[agent].remove(self.ids[other])
+
+    def _on_silence(self, msg: Message) -> None:
+        """A neighbour has missed a member's heartbeat: the conductor (or the next) is told."""
+        agent, failed = msg.receiver, msg.sender
+        if failed is self.conductor:
+            ahead = [self.by_id[i] for i in self.order[agent] if self.by_id[i] is not failed]
+            if ahead and ahead[0] is agent:  # the next id: it conducts now
+                self.conductor = agent
+                agent.R = Role.LEADER
+                self.ledger.note_takeover(agent)
+                self._drop(failed, msg.cause)
+            return
+        if agent is self.conductor:
+            self._drop(failed, msg.cause)
+        else:
+            self.send(S.FAILURE_REPORT, agent, self.conductor, msg.cause, Note(agent=failed))
+
+    def _on_report(self, msg: Message) -> None:
+        self._drop(msg.payload.agent, msg.cause)
+
+    def _drop(self, failed: FormationAgent, cause: Any) -> None:
+        """The conductor drops a failed id and broadcasts the list that replaces every view."""
+        conductor = self.conductor
+        if failed not in self.view[conductor]:
+            return  # (its other neighbour reported it too)
+        self._forget(conductor, {failed})
+        if failed in self.present:
+            self.present.remove(failed)
+        self._broadcast_list(cause, replace=True)
+        self._derive(conductor)
