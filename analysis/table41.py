@@ -279,6 +279,22 @@ def figure(runs: pd.DataFrame, column: str, title: str, unit: str) -> Figure | N
     return fig
 
 
+def _compare(title: str, values: dict[str, float], growth: dict[str, str]) -> str | None:
+    """One line: the thesis's value against the others' (lower is better for every cost)."""
+    if "thesis" not in values:
+        return None
+    mine = values.pop("thesis")
+    wins = sorted((m for m, v in values.items() if v > mine), key=METHODS.index)
+    loses = sorted((m for m, v in values.items() if v < mine), key=METHODS.index)
+    ties = sorted((m for m, v in values.items() if v == mine), key=METHODS.index)
+    text = f"{title}: the thesis's protocol {mine:g} ({growth.get('thesis', '—')})"
+    for word, group in (("better than", wins), ("worse than", loses), ("equal to", ties)):
+        if group:
+            shown = ", ".join(f"{m} {values[m]:g} ({growth.get(m, '—')})" for m in group)
+            text += f"; {word} {shown}"
+    return text + "."
+
+
 def verdict(runs: pd.DataFrame) -> list[str]:
     """Where the thesis's protocol wins and loses, from the measured means at the largest n."""
     table = measured_table(runs)
@@ -286,19 +302,26 @@ def verdict(runs: pd.DataFrame) -> list[str]:
         return []
     top = int(_plain(runs)["n_agents"].max())
     out = []
-    for _, title, _ in QUANTITIES:
-        column = f"{title} at n = {top}"
-        values = dict(zip(table["method"], table[column], strict=True))
-        mine = values.pop("thesis")
-        better = sorted(m for m, v in values.items() if v > mine)
-        worse = sorted(m for m, v in values.items() if v < mine)
-        growth = table.loc[table["method"] == "thesis", f"{title}: growth"].iloc[0]
-        text = f"{title} at n = {top}: the thesis's protocol {mine:g} ({growth})"
-        if better:
-            text += f"; lower than {', '.join(f'{m} ({values[m]:g})' for m in better)}"
-        if worse:
-            text += f"; higher than {', '.join(f'{m} ({values[m]:g})' for m in worse)}"
-        out.append(text + ".")
+    titles = [(f"{t} at n = {top}", f"{t}: growth") for _, t, _ in QUANTITIES]
+    titles.append((f"switch cost at n = {top}", "switch cost: growth"))
+    for column, growth_column in titles:
+        keep = table[pd.to_numeric(table[column], errors="coerce").notna()]
+        values = dict(zip(keep["method"], keep[column].astype(float), strict=True))
+        growth = dict(zip(keep["method"], keep[growth_column], strict=True))
+        line = _compare(column, values, growth)
+        if line is not None:
+            out.append(line)
+    heals = heal_table(runs)
+    for who in ("a random member", "the leader"):
+        part = heals[heals["failed member"] == who] if not heals.empty else heals
+        if part.empty:
+            continue
+        column = next(c for c in part.columns if c.startswith("heal messages at"))
+        values = dict(zip(part["method"], part[column], strict=True))
+        growth = dict(zip(part["method"], part["heal messages: growth"], strict=True))
+        line = _compare(f"{column}, {who} failed", values, growth)
+        if line is not None:
+            out.append(line)
     return out
 
 

@@ -256,3 +256,57 @@ def test_a_failure_heals_to_a_valid_formation_at_its_cost(
             m = h["size_before"]
             low = m - 2
             assert low <= h["messages"] <= (low if h["role"] == "leader" else low + 2)
+
+
+TINY_SWEEP = """
+description = "a tiny baselines sweep"
+seeds = 2
+[parameters]
+protocol = ["thesis", "assigned", "friends", "templates"]
+n_agents = [4, 6, 8]
+arrival = ["random", "right_end"]
+sequential = true
+arrival_interval = 1.0
+switches = [[], ["line@100000"]]
+failures = [0, 1]
+[[exclude]]
+protocol = "templates"
+switches = ["line@100000"]
+[[exclude]]
+protocol = "templates"
+failures = 1
+[[exclude]]
+switches = ["line@100000"]
+failures = 1
+"""
+
+
+def test_the_measured_table_is_the_runs_means(tmp_path):
+    from analysis import table41
+    from analysis.load import load
+    from analysis.render import to_markdown
+    from batch.runner import run_sweep
+    from batch.sweep import parse_sweep
+
+    sweep = parse_sweep(TINY_SWEEP, "tiny")
+    outcome = run_sweep(sweep, str(tmp_path / "out"), workers=1, progress=False)
+    assert outcome.failed == 0
+    results = load(tmp_path / "out")
+    runs = results.runs
+    table = table41.measured_table(runs)
+    plain = runs[(runs["switches"] == "") & (runs["failures"] == 0) & (runs["arrival"] == "random")]
+    for method in ("thesis", "assigned", "friends", "templates"):
+        row = table[table["method"] == method].iloc[0]
+        mine = plain[(plain["protocol"] == method) & (plain["n_agents"] == 8)]
+        assert row["messages to assemble at n = 8"] == round(mine["messages_total"].mean(), 1)
+    assert table.loc[table["method"] == "templates", "switch cost at n = 8"].item() == (
+        "cannot switch"
+    )
+    friends = runs[(runs["protocol"] == "friends") & (runs["switches"] != "")]
+    assert (friends["switch_messages"] == friends["n_agents"] - 1).all()  # its formula
+    heals = table41.heal_table(runs)
+    assert set(heals["method"]) == {"thesis", "assigned", "friends"}
+    text = to_markdown(table41.blocks(results, tmp_path))
+    assert "## Table 4.1, measured" in text and "cost to heal" in text
+    assert (tmp_path / "table41_messages_per_join.png").exists()
+    assert table41.thesis_only(results).runs["protocol"].eq("thesis").all()
