@@ -144,6 +144,13 @@ def measured_table(runs: pd.DataFrame, policy: str = "random") -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _by_metric(table: pd.DataFrame) -> pd.DataFrame:
+    """A table per method turned round: one row per metric, one column per method."""
+    turned = table.set_index("method").T.reset_index()
+    turned.columns.name = None
+    return turned.rename(columns={"index": "measured (random arrivals)"})
+
+
 def words_table(runs: pd.DataFrame) -> pd.DataFrame:
     """The thesis's Table 4.1 in its words beside what each method must know."""
     rows = []
@@ -338,7 +345,8 @@ def blocks(results: Results, out: Path) -> list[Block]:
             "arrival script and metrics (docs/baselines.md): "
             f"{len(plain)} plain runs (no loss, no switch), "
             f"{int((runs['switches'].fillna('') != '').sum())} with a switch once assembled, "
-            f"{int((runs['loss'] > 0).sum())} with message loss; "
+            f"{int((runs['loss'] > 0).sum())} with message loss, "
+            f"{len(_failed(runs))} with a failure once assembled; "
             f"{int((runs['violations'] != '').sum())} broke an invariant that applies to its "
             "method's shape. The thesis's words first, then the numbers.",
         ),
@@ -348,7 +356,7 @@ def blocks(results: Results, out: Path) -> list[Block]:
             "Measured, random arrivals, joins one at a time: means at the largest n and growth "
             f"exponents over the largest {MAIN_SIZES} sizes. {RULE}",
         ),
-        Block("table", table=measured_table(runs)),
+        Block("table", table=_by_metric(measured_table(runs))),
         Block("h2", "Table 4.1, measured: where the thesis's protocol wins and loses"),
         Block("list", items=verdict(runs)),
         Block("h2", "Table 4.1, measured: balance per arrival policy"),
