@@ -56,7 +56,7 @@ def main() -> None:
         for engine in ("messages", "waves", "messages", "waves"):  # back to back, twice
             params = {"n_agents": n, "latency": 2e4, "arrival_interval": 0.5, "engine": engine}
             model, wall, cpu = cost(repeats, **params)
-            fallbacks = "—" if model.waves is None else model.waves.fallbacks
+            fallbacks = "—" if model.engine.name != "waves" else model.engine.fallbacks
             print(
                 f"| {engine} | {n} | {fallbacks} | {model.event_loop.ticks_run:,} | "
                 f"{1e3 * wall:.2f} | {1e3 * cpu:.2f} |",

@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import inspect
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, make_dataclass
 from typing import Any
 
+from model.engine.engines import ENGINES
 from model.engine.network import LATENCY_MODELS
 from model.engine.reliable import check_loss
-from model.engine.waves import ENGINES
 from model.modes.script import (
     ARRIVAL_POLICIES,
     DEPARTURE_TARGETS,
@@ -44,6 +44,7 @@ class Keyword:
     parse: Callable[[str], Any] | None = None  # how the flag's text becomes a value
     choices: tuple[str, ...] | None = None
     in_scenario: bool = True  # a scenario file may set it
+    hint: str = "Any"  # its type, as FormationModel's signature annotates it
 
 
 def choice(options: Sequence[str], optional: bool = False) -> Callable[[Any, str], object]:
@@ -133,64 +134,93 @@ def _on_off(text: str) -> bool:
 #: The model's keywords, in the order of FormationModel's signature.
 KEYWORDS: tuple[Keyword, ...] = (
     Keyword("n_agents", None, "N, all agents, the initial leader included (11 without events)",
-            number(minimum=1, integer=True, optional=True), "--agents", int, in_scenario=True),
+            number(minimum=1, integer=True, optional=True), "--agents", int, in_scenario=True,
+            hint="int | None"),
     Keyword("formation", "wedge", "the initial formation F", formation, "--formation",
-            choices=FORMATIONS),
+            choices=FORMATIONS,
+            hint="str"),
     Keyword("arrival", None, "which member each newcomer meets (random without events)",
             choice(ARRIVAL_POLICIES, optional=True), "--arrival", choices=ARRIVAL_POLICIES,
-            in_scenario=False),
+            in_scenario=False,
+            hint="str | None"),
     Keyword("arrival_interval", 20.0, "time between arrivals (0: all at once)", number(),
-            "--arrival-interval", float, in_scenario=False),
+            "--arrival-interval", float, in_scenario=False,
+            hint="float"),
     Keyword("latency", 1.0, "message latency (mean, for the random models)",
-            number(strict=True), "--latency", float),
+            number(strict=True), "--latency", float,
+            hint="float"),
     Keyword("latency_model", "constant", "constant, uniform (0.5-1.5 latency) or exponential",
-            choice(LATENCY_MODELS), "--latency-model", choices=LATENCY_MODELS),
+            choice(LATENCY_MODELS), "--latency-model", choices=LATENCY_MODELS,
+            hint="str"),
     Keyword("spacing", 1.0, "d, the distance between neighbouring slots", number(strict=True),
-            "--spacing", float),
-    Keyword("heading", (0.0, 1.0), "the formation's heading, a 2-vector", heading),
+            "--spacing", float,
+            hint="float"),
+    Keyword("heading", (0.0, 1.0), "the formation's heading, a 2-vector", heading,
+            hint="Sequence[float]"),
     Keyword("switches", (), "switch orders 'FORMATION@T' given to the leader", switch_script,
-            "--switch", in_scenario=False),
-    Keyword("events", None, "explicit scenario events instead of n_agents and arrival", events),
+            "--switch", in_scenario=False,
+            hint="Sequence[str | tuple[str, float]]"),
+    Keyword("events", None, "explicit scenario events instead of n_agents and arrival", events,
+            hint="Sequence[Mapping[str, Any] | ScriptEvent] | None"),
     Keyword("sequential", False, "each arrival waits for rest, then arrival_interval", boolean,
-            "--sequential", _on_off, in_scenario=False),
+            "--sequential", _on_off, in_scenario=False,
+            hint="bool"),
     Keyword("formation_velocity", 0.0, "fv, the formation's speed along its heading", number(),
-            "--formation-velocity", float),
+            "--formation-velocity", float,
+            hint="float"),
     Keyword("timed_moves", False, "moves take distance / fv instead of completing at once",
-            boolean, "--timed-moves", _on_off),
+            boolean, "--timed-moves", _on_off,
+            hint="bool"),
     Keyword("mode", "scripted", "scripted arrivals, or spatial search by beacons",
-            choice(MODES), "--mode", choices=MODES),
+            choice(MODES), "--mode", choices=MODES,
+            hint="str"),
     Keyword("searching_velocity", 1.0, "sv, the free agents' speed (spatial mode)",
-            number(strict=True), "--searching-velocity", float),
+            number(strict=True), "--searching-velocity", float,
+            hint="float"),
     Keyword("beacon_period", 1.0, "time between the members' HELLO beacons",
-            number(strict=True), "--beacon-period", float),
+            number(strict=True), "--beacon-period", float,
+            hint="float"),
     Keyword("beacon_range", 30.0, "distance within which a beacon is heard (spatial mode)",
-            number(strict=True), "--beacon-range", float),
+            number(strict=True), "--beacon-range", float,
+            hint="float"),
     Keyword("workspace", 20.0, "side of the square free agents scatter in (spatial mode)",
-            number(strict=True), "--workspace", float),
+            number(strict=True), "--workspace", float,
+            hint="float"),
     Keyword("contact_range", 1.0, "a free agent this close to a member meets it (spatial mode)",
-            number(strict=True), "--contact-range", float),
+            number(strict=True), "--contact-range", float,
+            hint="float"),
     Keyword("obstacles", (), "circles and rectangles in world coordinates (spatial mode)",
-            obstacles),
+            obstacles,
+            hint="Sequence[Mapping[str, Sequence[float]]]"),
     Keyword("recovery_timeout", 60.0, "a member still detouring after this leaves and searches",
-            number(strict=True), "--recovery-timeout", float),
+            number(strict=True), "--recovery-timeout", float,
+            hint="float"),
     Keyword("loss", 0.0, "probability that a transmission is lost, in [0, 0.5)", loss,
-            "--loss", float),
+            "--loss", float,
+            hint="float"),
     Keyword("beacon_timeout", None, "a neighbour silent this long is taken for failed "
             "(default 2.5 beacon periods)", number(strict=True, optional=True),
-            "--beacon-timeout", float),
+            "--beacon-timeout", float,
+            hint="float | None"),
     Keyword("failures", 0, "members that fail one at a time after assembly",
-            number(integer=True), "--failures", int, in_scenario=False),
+            number(integer=True), "--failures", int, in_scenario=False,
+            hint="int"),
     Keyword("leaves", 0, "members that leave one at a time after assembly",
-            number(integer=True), "--leaves", int, in_scenario=False),
+            number(integer=True), "--leaves", int, in_scenario=False,
+            hint="int"),
     Keyword("fail_target", "random", "whom those failures and leaves hit",
             choice(DEPARTURE_TARGETS), "--fail-target", choices=DEPARTURE_TARGETS,
-            in_scenario=False),
+            in_scenario=False,
+            hint="str"),
     Keyword("trace", False, "keep every message in model.network.trace", boolean,
-            in_scenario=False),
+            in_scenario=False,
+            hint="bool"),
     Keyword("rng", None, "the seed of the model's random number generator", seed, "--seed",
-            int, in_scenario=False),
+            int, in_scenario=False,
+            hint="int | None"),
     Keyword("engine", "messages", "messages, or waves: lone joins applied in bulk",
-            choice(ENGINES), "--engine", choices=ENGINES, in_scenario=False),
+            choice(tuple(ENGINES)), "--engine", choices=tuple(ENGINES), in_scenario=False,
+            hint="str"),
 )  # fmt: skip
 BY_NAME: dict[str, Keyword] = {k.name: k for k in KEYWORDS}
 DEFAULTS: dict[str, Any] = {k.name: k.default for k in KEYWORDS}
@@ -224,7 +254,41 @@ def signature() -> inspect.Signature:
     """FormationModel's signature, keyword by keyword, with the defaults of the table."""
     params = [inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
     params += [
-        inspect.Parameter(k.name, inspect.Parameter.KEYWORD_ONLY, default=k.default)
+        inspect.Parameter(
+            k.name, inspect.Parameter.KEYWORD_ONLY, default=k.default, annotation=k.hint
+        )
         for k in KEYWORDS
     ]
     return inspect.Signature(params, return_annotation=None)
+
+
+#: One run's keyword values, every one present (its default where none was given): a frozen
+#: dataclass built from the table, so it has exactly the table's fields and defaults.
+Params = make_dataclass(
+    "Params",
+    [(k.name, Any, field(default=k.default)) for k in KEYWORDS],
+    frozen=True,
+    kw_only=True,
+)
+Params.__doc__ = "One run's FormationModel keywords, every one present (model.params.KEYWORDS)."
+Params.__module__ = __name__
+
+
+def resolve(given: Mapping[str, Any]) -> Any:
+    """The Params of these keywords (defaults for the rest); ValueError naming an unknown one."""
+    unknown = [name for name in given if name not in BY_NAME]
+    if unknown:
+        raise ValueError(f"unknown keyword {unknown[0]!r}; allowed: {', '.join(BY_NAME)}")
+    return Params(**given)
+
+
+def annotations() -> dict[str, str]:
+    """FormationModel.__init__'s annotations, keyword by keyword (as strings, like the rest)."""
+    return {**{k.name: k.hint for k in KEYWORDS}, "return": "None"}
+
+
+def docstring(summary: str) -> str:
+    """A docstring: the summary, then every keyword with its default and meaning, in order."""
+    lines = [inspect.cleandoc(summary), "", "Keywords (the table model.params.KEYWORDS):"]
+    lines += [f"    {k.name} = {k.default!r}: {k.doc}." for k in KEYWORDS]
+    return "\n".join(lines) + "\n"

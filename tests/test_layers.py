@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import shutil
 import subprocess
 import sys
@@ -56,3 +57,38 @@ def test_a_back_edge_breaks_the_contract(copy: Path, module: str, edge: str):
     assert "BROKEN" in result.stdout
     importer = "model." + module.removesuffix(".py").replace("/", ".")
     assert importer in result.stdout, result.stdout
+
+
+# --- components talk through public names ----------------------------------------------------
+#: The two modules that may touch private names: the assembler, and Mesa's own, in one place.
+PRIVATE_ALLOWED = {"model/model.py", "model/engine/mesa_compat.py"}
+
+
+def private_reads(source: str) -> list[str]:
+    """Every ``x._name`` where x is not self or cls (Enum ``_sunder_`` names are public API)."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if not isinstance(node, ast.Attribute) or not node.attr.startswith("_"):
+            continue
+        if node.attr.startswith("__") or (node.attr.endswith("_") and len(node.attr) > 2):
+            continue
+        if isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"):
+            continue
+        found.append(f"{node.lineno}: {ast.unparse(node)}")
+    return found
+
+
+def test_no_module_but_the_assembler_reads_another_component_s_private_state():
+    offenders = {
+        str(path.relative_to(ROOT)): reads
+        for path in sorted((ROOT / "model").rglob("*.py"))
+        if str(path.relative_to(ROOT)) not in PRIVATE_ALLOWED
+        and (reads := private_reads(path.read_text()))
+    }
+    assert offenders == {}
+
+
+def test_the_private_state_check_bites():
+    assert private_reads("model._motion_end = 1\nself._ok = 2\nx.F._value_\n") == [
+        "1: model._motion_end"
+    ]

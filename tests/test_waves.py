@@ -76,13 +76,13 @@ def test_waves_match_messages_on_scripted_scenarios_with_switches(seed, latency)
 @pytest.mark.parametrize("policy", ARRIVAL_POLICIES)
 def test_sequential_joins_are_all_applied_in_bulk(formation, policy):
     messages, waves = both(n_agents=30, formation=formation, arrival=policy, sequential=True, rng=3)
-    assert waves.waves.episodes == 29 and waves.waves.fallbacks == 0
+    assert waves.engine.episodes == 29 and waves.engine.fallbacks == 0
     assert_same(messages, waves)
 
 
 def test_overlapping_joins_fall_back_to_messages():
     messages, waves = both(n_agents=25, arrival="random", arrival_interval=0.0, rng=1)
-    assert waves.waves.fallbacks > 0
+    assert waves.engine.fallbacks > 0
     assert_same(messages, waves)
 
 
@@ -90,7 +90,7 @@ def test_a_fallback_does_the_work_of_the_engine_it_falls_back_to_and_no_more():
     # issue 13.5: overlapping joins at a long latency ran tick by tick through Mesa's step(),
     # entering the event loop once per time unit (about 9x the per-message engine's cost)
     messages, waves = both(n_agents=11, latency=2e4, rng=0)
-    assert waves.waves.fallbacks == 10 and waves.waves.episodes == 0
+    assert waves.engine.fallbacks == 10 and waves.engine.episodes == 0
     assert_same(messages, waves)
     assert waves.steps == messages.steps
     assert waves.event_loop.ticks_run == messages.event_loop.ticks_run
@@ -107,7 +107,7 @@ def test_the_message_engine_continues_from_wave_built_joins_through_switches():
         switches=["column@300", "line@700", "wedge@1100"],
         rng=7,
     )
-    assert waves.waves.episodes > 0 and waves.waves.fallbacks > 0
+    assert waves.engine.episodes > 0 and waves.engine.fallbacks > 0
     assert waves.switches == 3
     assert_same(messages, waves)
 
@@ -141,9 +141,9 @@ def test_offsets_are_written_back_when_looked_at():
     reference.run_to_rest()
     model = FormationModel(n_agents=12, arrival="random", sequential=True, rng=4, engine="waves")
     model.run_until(reference.time + 5.0)  # Mesa's own loop: nobody reads an offset
-    assert model.waves.owns, "the bulk state stays in the arrays until someone looks"
+    assert model.engine.owns, "the bulk state stays in the arrays until someone looks"
     offsets = {a.unique_id: tuple(a.offset) for a in model.members}
-    assert not model.waves.owns
+    assert not model.engine.owns
     assert offsets == {a.unique_id: tuple(a.offset) for a in reference.members}
 
 
@@ -153,9 +153,10 @@ def test_place_of_reads_side_and_hops_from_the_chain(formation):
     reference.run_to_rest()
     model = FormationModel(n_agents=25, formation=formation, sequential=True, rng=6, engine="waves")
     model.run_until(reference.time + 5.0)
-    places = {a.unique_id: model.waves.place_of(a) for a in model.members}
+    places = {a.unique_id: model.engine.place_of(a) for a in model.members}
     assert places == chain_positions(model.snapshot())
-    assert model.waves.place_of(model.leader_agent) is None, "released: walk the links"
+    assert not model.engine.owns, "snapshot() looked at the offsets: the arrays were released"
+    assert model.engine.place_of(model.leader_agent) == ("leader", 0), "released: the links"
 
 
 @pytest.mark.parametrize(
@@ -178,15 +179,16 @@ def test_bad_engine_combinations_are_refused_in_one_line(params, named):
 def test_outside_calls_during_an_applied_join_are_refused(call):
     model = FormationModel(n_agents=2, arrival="leader", arrival_interval=5.0, engine="waves")
     model.run_for(5.5)  # the join at t=5 is applied, its last message is due at t=8
-    assert model.waves.busy
+    assert model.engine.busy
     with pytest.raises(ValueError, match="engine 'waves' has a join in flight") as info:
         model.arrive_now("leader") if call == "arrive_now" else model.order_switch("line")
     assert "\n" not in str(info.value)
 
 
 def test_the_wave_engine_refuses_non_scripted_modes():
-    from model.engine.waves import check_engine
+    from model.engine.engines import check_engine
+    from model.engine.waves import WaveEngine
 
-    assert check_engine("waves", "constant", False, False) == "waves"
+    assert check_engine("waves", "constant", False, False) is WaveEngine
     with pytest.raises(ValueError, match="engine 'waves' with mode 'spatial'"):
         check_engine("waves", "constant", False, False, mode="spatial")

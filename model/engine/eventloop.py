@@ -19,27 +19,24 @@ from heapq import heappop
 from time import perf_counter
 from typing import TYPE_CHECKING
 
-from mesa.experimental.mesa_signals import ObservableSignals
-from mesa.model import _mesa_logger
-from mesa.time.events import Event, Priority
-
 from model.engine.clock import first_at_or_after, ticks_before
+from model.engine.mesa_compat import (
+    DEFAULT,
+    EVENT_IDS,
+    TICK,
+    StepTick,
+    drop_canceled,
+    event_heap,
+    mesa_logger,
+    set_time_unobserved,
+    time_is_observed,
+    user_step,
+)
 
 if TYPE_CHECKING:
     from model.model import FormationModel
 
-TICK = Priority.HIGH.value
-DEFAULT = Priority.DEFAULT.value
 INFINITY = float("inf")
-
-
-#: Mesa's counter of event creation ids (the tie-breaker of equal time and priority).
-EVENT_IDS = Event._ids
-
-
-def time_is_observed(model: FormationModel) -> bool:
-    """True when someone subscribed to changes of ``model.time`` (``model.observe``)."""
-    return model._has_subscribers("time", ObservableSignals.CHANGED)
 
 
 class EventLoop:
@@ -47,6 +44,7 @@ class EventLoop:
 
     def __init__(self, model: FormationModel, base_step: Callable[..., None]) -> None:
         self.model = model
+        self.tick = StepTick(model)
         self.active = False
         self._tick_time = INFINITY
         self._tick_id = 0
@@ -58,13 +56,9 @@ class EventLoop:
     def __enter__(self) -> EventLoop:
         """Take the step tick and the network's delivery event out of Mesa's event list."""
         model = self.model
-        gen = model._default_schedule
-        current = gen._current_event
-        if gen._active and not gen._paused and current is not None:
-            self._tick_time, self._tick_id = current.time, current.unique_id
-            current.cancel()
-            gen._current_event = None
-            gen._paused = True
+        taken = self.tick.take()
+        if taken is not None:
+            self._tick_time, self._tick_id = taken
         else:
             self._tick_time = INFINITY
         model.network.go_virtual()
@@ -78,10 +72,7 @@ class EventLoop:
         self.active = False
         model.network.go_real()
         if self._tick_time != INFINITY:
-            gen = model._default_schedule
-            gen._paused = False
-            gen._schedule_next(self._tick_time)
-            gen._current_event.unique_id = self._tick_id
+            self.tick.give_back(self._tick_time, self._tick_id)
 
     def advance(self, until: float) -> None:
         """Process every event due at or before ``until`` in Mesa's order, then set the time."""
@@ -109,31 +100,29 @@ class EventLoop:
         """
         model = self.model
         network = model.network
-        mesa_events = model._event_list._events
-        user_step = model._user_step
-        gen = model._default_schedule
-        interval = None if callable(gen.schedule.interval) else gen.schedule.interval
+        mesa_events = event_heap(model)
+        step = user_step(model)
+        tick_gen = self.tick
+        interval = tick_gen.interval
         now = model.time
         observed = time_is_observed(model)
-        log_steps = _mesa_logger.isEnabledFor(logging.INFO)
+        log_steps = mesa_logger.isEnabledFor(logging.INFO)
         user_code = self._user_step_code
         # Ticks may be skipped only when nothing outside the model watches each one.
         skippable = interval == 1.0 and not (user_code or observed or log_steps)
         clean = False  # a tick has run and no event since: the next ticks would repeat it
         wake = INFINITY  # (when clean) the first time-bound change after that tick
         while True:
-            while mesa_events and mesa_events[0]._canceled:
-                heappop(mesa_events)
-            head = mesa_events[0] if mesa_events else None
+            head = drop_canceled(mesa_events) if mesa_events else None
             head_time = INFINITY if head is None else head.time
-            due = network._event_time
+            due = network.event_time
             tick = self._tick_time
             if clean and skippable and tick <= until:
                 limit = min(head_time, due, wake)
                 if tick < limit:  # every tick before the next change does nothing: count them
                     skipped, self._tick_time = ticks_before(tick, limit, until)
                     model.steps += skipped
-                    gen._execution_count += skipped
+                    tick_gen.count(skipped)
                     self._tick_id = next(EVENT_IDS)
                     continue
             # The common cases first: the next delivery comes strictly before anything else,
@@ -175,7 +164,7 @@ class EventLoop:
                     if best is None or key < best:
                         kind, best = 1, key
                 if due <= until:
-                    key = (due, DEFAULT, network._event_id)
+                    key = (due, DEFAULT, network.event_id)
                     if best is None or key < best:
                         kind, best = 2, key
                 at = best[0]  # (at or before until: something is, or the branch above ran)
@@ -183,22 +172,22 @@ class EventLoop:
                 now = at
                 if observed:
                     model.time = at
-                else:  # what Observable.__set__ does when no one listens
-                    model._time = at
+                else:
+                    set_time_unobserved(model, at)
             if kind == 2:
-                network._deliver_due()
+                network.deliver_due()
                 clean = False
             elif kind == 1:  # Mesa's _do_step, and the generator scheduling the next tick
                 model.steps += 1
                 self.ticks_run += 1
                 if log_steps:
-                    _mesa_logger.info(f"Step {model.steps} at time {now}")
-                user_step()
+                    mesa_logger.info(f"Step {model.steps} at time {now}")
+                step()
                 if user_code:
                     observed = time_is_observed(model)
-                    log_steps = _mesa_logger.isEnabledFor(logging.INFO)
-                gen._execution_count += 1
-                self._tick_time = now + (gen._get_interval() if interval is None else interval)
+                    log_steps = mesa_logger.isEnabledFor(logging.INFO)
+                tick_gen.count()
+                self._tick_time = now + (tick_gen.next_interval() if interval is None else interval)
                 self._tick_id = next(EVENT_IDS)
                 clean = True
                 if skippable:  # (what a later tick may see that this one did not)
@@ -207,7 +196,7 @@ class EventLoop:
                 heappop(mesa_events).execute()
                 now = model.time  # (a callback may itself have moved the clock)
                 observed = time_is_observed(model)  # (or subscribed to it)
-                log_steps = _mesa_logger.isEnabledFor(logging.INFO)
+                log_steps = mesa_logger.isEnabledFor(logging.INFO)
                 skippable = interval == 1.0 and not (user_code or observed or log_steps)
                 clean = False
 

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 from mesa.time.events import Event
 
-from model.engine.eventloop import EVENT_IDS
+from model.engine.mesa_compat import EVENT_IDS, add_event, time_of
 from model.protocol.messages import Message
 from model.protocol.state import NOT_MESSAGES, Signal
 
@@ -67,8 +67,8 @@ class Network:
         self._link_clock: dict[tuple[int, int], float] = {}
         self._prune_at = 4096
         self._event: Event | None = None
-        self._event_time = math.inf
-        self._event_id = 0
+        self.event_time = math.inf
+        self.event_id = 0
         self._virtual = False
         self.total = 0
         # The counts, written on the hot path: a Counter's subscript costs about three times a
@@ -107,7 +107,7 @@ class Network:
 
     def send(self, message: Message) -> None:
         """Put a message in flight and count it."""
-        now = self._model._time  # model.time, without the observable's descriptor
+        now = time_of(self._model)
         message.sent_at = now
         if self._constant is not None and self.reliable is None:
             due = now + self._constant
@@ -126,7 +126,7 @@ class Network:
             self.receiver_counts[message.receiver.unique_id] += 1
         if self.trace is not None:
             self.trace.append({**message.describe(), "due": due})
-        if due < self._event_time:
+        if due < self.event_time:
             self._wake_at(due)
 
     def _wake_at(self, due: float) -> None:
@@ -134,16 +134,16 @@ class Network:
         if self._event is not None:
             self._event.cancel()
             self._event = None
-        self._event_time = due
+        self.event_time = due
         if self._virtual:
-            self._event_id = next(EVENT_IDS)  # the id Mesa would give the event now
+            self.event_id = next(EVENT_IDS)  # the id Mesa would give the event now
         else:
-            self._event = self._model.schedule_event(self._deliver_due, at=due)
+            self._event = self._model.schedule_event(self.deliver_due, at=due)
 
     def go_virtual(self) -> None:
         """The event loop runs deliveries now: keep the delivery event's time and id here."""
         if self._event is not None:
-            self._event_id = self._event.unique_id
+            self.event_id = self._event.unique_id
             self._event.cancel()
             self._event = None
         self._virtual = True
@@ -151,17 +151,17 @@ class Network:
     def go_real(self) -> None:
         """Back to plain Mesa: the pending delivery becomes a real event with the same id."""
         self._virtual = False
-        if self._event_time != math.inf:
-            event = Event(self._event_time, self._deliver_due)
-            event.unique_id = self._event_id
-            self._model._event_list.add_event(event)
+        if self.event_time != math.inf:
+            event = Event(self.event_time, self.deliver_due)
+            event.unique_id = self.event_id
+            add_event(self._model, event)
             self._event = event
 
-    def _deliver_due(self) -> None:
+    def deliver_due(self) -> None:
         """Deliver every message due now, in order, then schedule the next delivery."""
         self._event = None
-        self._event_time = math.inf
-        now = self._model._time  # model.time, without the observable's descriptor
+        self.event_time = math.inf
+        now = time_of(self._model)
         queue = self._queue
         if queue and queue[0][0] <= now:
             self.last_delivery = now
@@ -170,7 +170,7 @@ class Network:
             deliver(heappop(queue)[2])
         # Messages sent while delivering may have scheduled a later event than the earliest
         # message still waiting: the next delivery is always at the head of the queue.
-        if queue and queue[0][0] < self._event_time:
+        if queue and queue[0][0] < self.event_time:
             self._wake_at(queue[0][0])
         if self._link_clock and len(self._link_clock) > self._prune_at:
             # A link whose last message is delivered constrains nothing: drop it. The next

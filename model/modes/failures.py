@@ -124,8 +124,7 @@ class Failures:
         model = self.model
         return (
             self._open is None
-            and model.network.idle
-            and not model._pending_orders
+            and model.rest.messages_quiet()
             and model.time >= self._moving_until()
             and not model.stalled_agents()
             and len(model.members) >= 2
@@ -135,11 +134,8 @@ class Failures:
         """When every move ends: the protocol's, and in spatial mode the searchers' and detours'."""
         model = self.model
         spatial = model.spatial
-        return model._motion_end if spatial is None else max(model._motion_end, spatial.motion_end)
-
-    def _assembled(self) -> bool:
-        model = self.model
-        return not model._waiting_arrivals and not any(e.arrive for e in model._script)
+        end = model.rest.motion_end
+        return end if spatial is None else max(end, spatial.motion_end)
 
     def poll(self) -> None:
         """Close the open heal if the formation is at rest; then start the next departure."""
@@ -149,8 +145,8 @@ class Failures:
         # A heal closes on the protocol's state: messages, notices and its own timed moves.
         # Searchers and detours move below the protocol and never hold it open (section 10).
         if self._open is not None and not self._notices and model.network.idle:
-            if model.time < model._motion_end:
-                self._schedule_check(model._motion_end)
+            if model.rest.moving():
+                self._schedule_check(model.rest.motion_end)
                 return
             self._close()
         if not self.requests or not self._settled():
@@ -159,7 +155,7 @@ class Failures:
                 self._schedule_check(moving_until)
             return
         head = self.requests[0]
-        if head.after_assembly and not self._assembled():
+        if head.after_assembly and not model.timeline.assembled():
             return
         self.requests.popleft()
         agent = head.who if not isinstance(head.who, Selector) else model.resolve(head.who)
@@ -206,7 +202,7 @@ class Failures:
             self._schedule_silence(agent, cause)
             agent.SF = Status.FREE  # inert: it neither leads nor answers any more
             agent.left_n = agent.right_n = None
-        model._last_script_time = max(model._last_script_time, now)
+        model.timeline.last_run = max(model.timeline.last_run, now)
         self.poll()
 
     def _schedule_silence(self, agent: FormationAgent, cause: tuple[str, int]) -> None:
@@ -238,7 +234,7 @@ class Failures:
         """The formation is at rest again: record the heal's time, cost and validity."""
         model = self.model
         record, self._open = self._open, None
-        end = max(model.network.last_delivery, self._last_notice(record), model._motion_end)
+        end = max(model.network.last_delivery, self._last_notice(record), model.rest.motion_end)
         record["heal_time"] = end - record["time"]
         record["messages"] = model.network.cause_counts.get(("heal", len(self.heals) - 1), 0)
         snap = model.snapshot()
@@ -246,8 +242,8 @@ class Failures:
         if model.spatial is not None:  # detours and searches go on below the protocol
             snap = model.spatial.settled_view(snap)
         record["valid"] = not invariants.violations(snap)
-        model._last_script_time = max(model._last_script_time, end)
-        model._run_script()
+        model.timeline.last_run = max(model.timeline.last_run, end)
+        model.run_script()
 
     def _last_notice(self, record: dict[str, Any]) -> float:
         if record["kind"] == "leave":

@@ -17,7 +17,6 @@ from mesa.time import Schedule
 
 from model.engine.clock import check_clock
 from model.modes.script import check_number
-from model.protocol.chain import quiet
 from model.protocol.state import Status
 from model.world.geometry import right_vector, to_world
 from model.world.obstacles import Obstacle, clearance, nearest, parse_obstacles, segment_clear
@@ -181,7 +180,6 @@ class Spatial:
                 )
 
     def _spawn(self) -> None:
-        from model.protocol.agents import FormationAgent
 
         model, half = self.model, self.p.workspace / 2.0
         for _ in range(SPAWN_TRIES):
@@ -195,7 +193,7 @@ class Spatial:
             raise ValueError(
                 f"workspace {self.p.workspace!r}: the obstacles leave no room to scatter agents"
             )
-        agent = FormationAgent(model, spot)
+        agent = model.engine.agent_class(model, spot)
         self.searchers[agent] = Searcher(float(model.rng.uniform(0.0, 2.0 * math.pi)))
 
     # --- the state the model asks about ---------------------------------------------------
@@ -222,7 +220,7 @@ class Spatial:
             return member.world_pos
         model = self.model
         return to_world(
-            member.shown_offset(model.time), model.frame_origin(), member.heading, model.spacing
+            member.shown_offset(model.time), model.frame.origin(), member.heading, model.spacing
         )
 
     def horizon(self) -> float:
@@ -429,7 +427,7 @@ class Spatial:
 
     def _slot_world(self, agent: FormationAgent, later: float = 0.0) -> np.ndarray:
         model = self.model
-        origin = model.frame_origin() + model.formation_velocity * later * np.array(model.heading)
+        origin = model.frame.origin() + model.formation_velocity * later * np.array(model.heading)
         return to_world(agent.shown_offset(model.time), origin, agent.heading, model.spacing)
 
     def _ride(self) -> None:
@@ -516,7 +514,12 @@ class Spatial:
     def _may_time_out(self) -> bool:
         """A member may leave on its timeout now: another remains, all is quiet, no heal open."""
         model = self.model
-        return len(model.members) > 1 and quiet(model) and not model.failures.healing
+        return (
+            len(model.members) > 1
+            and model.rest.messages_quiet()
+            and not any(a.waiting for a in model.members)  # (no wave to race the relink)
+            and not model.failures.healing
+        )
 
     def _go(self, agent: FormationAgent, now: float, u: np.ndarray, move: float) -> None:
         """Move a detouring agent and log the leg (heading β, speed v) as section 3.4 does."""

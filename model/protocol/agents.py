@@ -65,7 +65,7 @@ class FormationAgent(ContinuousSpaceAgent):
         self.last_counted_join = -1
         self.census: dict[str, int | None] = {}  # a new leader's side counts still due (heal)
         # Where the agent is: a frame offset once in formation, a world point while free.
-        self._offset: list[float] | None = None
+        self.offset: list[float] | None = None
         self.world_pos = np.asarray(world_pos, dtype=float)
         self._motion_from: tuple[float, float] = (0.0, 0.0)
         self._motion_start = 0.0
@@ -142,26 +142,25 @@ class FormationAgent(ContinuousSpaceAgent):
             self.SF is Status.IN_FORMATION and self.busy_with is None and self.pending_side is None
         )
 
-    # --- motion ----------------------------------------------------------------------
     @property
-    def offset(self) -> list[float] | None:
-        """The frame offset (x, y) in units of d; None while free."""
-        waves = self.model.waves
-        if waves is not None and waves.owns:
-            waves.release()  # the wave engine keeps offsets in bulk until someone looks
-        return self._offset
+    def waiting(self) -> bool:
+        """Waiting on the protocol: deferred mail, a hold, a switch, orders, a split or relink,
+        or not yet placed (a newcomer); no agent is, at rest (docs/protocol.md section 8)."""
+        return bool(
+            self.deferred
+            or self.held
+            or self.switching
+            or self.orders
+            or self.busy_with is not None
+            or self.pending_side is not None
+            or self.SF is Status.FREE
+        )
 
-    @offset.setter
-    def offset(self, value: list[float] | None) -> None:
-        waves = self.model.waves
-        if waves is not None and waves.owns:
-            waves.release()
-        self._offset = value
-
+    # --- motion ----------------------------------------------------------------------
     def place(self, offset: tuple[float, float]) -> None:
         """Take a slot: the first offset of a newcomer (it moves there from where it was)."""
         model = self.model
-        start = model.frame_offset_of_world(self.world_pos)
+        start = model.frame.offset_of_world(self.world_pos)
         self.offset = [float(offset[0]), float(offset[1])]
         self._start_motion(start)
 
@@ -185,7 +184,7 @@ class FormationAgent(ContinuousSpaceAgent):
         self._motion_from = start
         self._motion_start = model.time
         self.motion_end = model.time + dist / model.formation_velocity
-        model.note_motion(self.motion_end)
+        model.rest.note_motion(self.motion_end)
 
     def shown_offset(self, time: float) -> tuple[float, float]:
         """Where the agent physically is, in the frame, at a time (lags the slot in timed mode)."""
@@ -201,6 +200,6 @@ class FormationAgent(ContinuousSpaceAgent):
         model = self.model
         if self.offset is not None and self.detour is None:
             self.world_pos = to_world(
-                self.shown_offset(model.time), model.frame_origin(), self.heading, model.spacing
+                self.shown_offset(model.time), model.frame.origin(), self.heading, model.spacing
             )
         self.position = self.world_pos

@@ -25,10 +25,11 @@ MET_ROLE = {
 class Ledger:
     """Joins, balance maneuvers, leader reassignments and switches, as the rules report them."""
 
-    def __init__(self, clock: Callable[[], float], leader: FormationAgent) -> None:
+    def __init__(self, clock: Callable[[], float]) -> None:
         self._clock = clock
-        self.leader = leader
-        self.members: list[FormationAgent] = [leader]
+        self.leader: FormationAgent = None  # type: ignore[assignment]  # (until ``found``)
+        self.members: list[FormationAgent] = []
+        self.arrivals = 0  # free agents that have met the formation so far
         self.joins: dict[int, dict[str, Any]] = {}
         self.joins_left = 0
         self.joins_right = 0
@@ -37,6 +38,11 @@ class Ledger:
         self.switch_orders = 0
         self.switches = 0
         self.on_join: list[Callable[[FormationAgent], None]] = []
+
+    def found(self, leader: FormationAgent) -> None:
+        """The formation begins: its first member, the initial leader."""
+        self.leader = leader
+        self.members = [leader]
 
     def record_join(self, agent: FormationAgent, answer: Message) -> None:
         """A newcomer has taken its place (rows f, g, h)."""

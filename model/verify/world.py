@@ -43,10 +43,11 @@ LEDGER_FIELDS = (
     "joins_right",
     "switch_orders",
     "switches",
+    "arrivals",
 )
-MODEL_FIELDS = ("_pending_orders", "_ordered_formation", "_arrivals_made")
-#: Of those, the ones that are protocol state (the rest is accounting).
-MODEL_STATE = ("leader_agent", "_pending_orders")
+#: Timeline fields saved and restored with each state (the orders are changed in place: the
+#: model's rest reads that very list).
+TIMELINE_FIELDS = ("ordered_formation",)
 BASE_INTERVAL = 20.0  # the base formation's joins, one at a time, well apart
 
 #: A transition: ("deliver", sender id, receiver id) or ("event", group, chosen member ids).
@@ -128,11 +129,12 @@ class World:
         origin = np.zeros(2)
         # The newcomers exist from the start, free: an arrival is their discovery of a member.
         self.newcomers: list[list[FormationAgent]] = [
-            [FormationAgent(model, origin) for e in group if e.arrive is not None]
+            [model.engine.agent_class(model, origin) for e in group if e.arrive is not None]
             for group in self.groups
         ]
         self.network = FifoNetwork(model)
         model.network = self.network
+        model.rest.network = self.network  # (what "no message in flight" looks at)
         model.controller.send = self.network.send  # the controller's one way out
         self.agents: tuple[FormationAgent, ...] = tuple(sorted(model.agents, key=_uid))
         self.by_id = {a.unique_id: a for a in self.agents}
@@ -145,7 +147,10 @@ class World:
         model, net = self.model, self.network
         return Saved(
             agents=tuple({k: _copied(v) for k, v in vars(a).items()} for a in self.agents),
-            model={k: _model_copy(k, getattr(model, k)) for k in MODEL_FIELDS},
+            model={
+                "orders": list(model.timeline.orders),
+                **{k: _copied(getattr(model.timeline, k)) for k in TIMELINE_FIELDS},
+            },
             ledger={k: _model_copy(k, getattr(model.ledger, k)) for k in LEDGER_FIELDS},
             links=dict(net.links),
             tallies=(
@@ -163,8 +168,9 @@ class World:
         for agent, fields in zip(self.agents, saved.agents, strict=True):
             vars(agent).update({k: _copied(v) for k, v in fields.items()})
         model, net = self.model, self.network
-        for k, v in saved.model.items():
-            setattr(model, k, _model_copy(k, v))
+        model.timeline.orders[:] = saved.model["orders"]
+        for k in TIMELINE_FIELDS:
+            setattr(model.timeline, k, _copied(saved.model[k]))
         for k, v in saved.ledger.items():
             setattr(model.ledger, k, _model_copy(k, v))
         net.links = dict(saved.links)
@@ -202,7 +208,7 @@ class World:
             _, s, r = transition
             msg = self.network.pop((s, r))
             model.controller.deliver(msg)
-            model._after_batch()
+            model.after_batch()
             return [f"deliver {msg.signal} {s}->{r}"]
         _, g, choice = transition
         if g != self.next_group:
@@ -247,14 +253,16 @@ class World:
                 for (s, r), q in self.network.links.items()
             )
         )
-        model = tuple(_encode(getattr(self.model, k), label) for k in MODEL_STATE)
+        model = tuple(
+            _encode(v, label) for v in (self.model.leader_agent, self.model.timeline.orders)
+        )
         text = repr((agents, links, model, self.next_group))
         return hashlib.blake2b(text.encode(), digest_size=16).digest(), label
 
     @staticmethod
     def _local(agent: FormationAgent) -> str:
         """A cheap signature of the agent's own state (the first sort key; any choice is sound)."""
-        offset = agent._offset
+        offset = agent.offset
         return repr(
             (
                 agent.F._value_,
