@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from model.protocol.rules import TABLE, Rule
+from model.verify.docs import fill_region
 
 
 def _value(v: object) -> str:
@@ -47,6 +48,4 @@ BEGIN, END = "<!-- rules:begin -->", "<!-- rules:end -->"
 
 def with_table(document: str) -> str:
     """The document with the generated table between its markers."""
-    head, _, rest = document.partition(BEGIN)
-    _, _, tail = rest.partition(END)
-    return f"{head}{BEGIN}\n{markdown_table()}\n{END}{tail}"
+    return fill_region(document, BEGIN, END, markdown_table())
