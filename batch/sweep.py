@@ -41,8 +41,7 @@ NOT_SWEPT = ("self", "events", "trace", "rng")
 DEFAULTS: dict[str, Any] = {
     name: value for name, value in keywords.DEFAULTS.items() if name not in NOT_SWEPT
 }
-DEFAULTS["n_agents"] = 11
-DEFAULTS["arrival"] = "random"
+DEFAULTS.update(keywords.WITHOUT_EVENTS)  # (a sweep gives no events: n_agents 11, random)
 PARAMETER_KEYS = tuple(DEFAULTS)
 #: Keywords added after results were first stored: at their default they stay out of the run
 #: key, so results stored before they existed keep their keys (and a rerun resumes them).

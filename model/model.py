@@ -32,7 +32,7 @@ from model.modes.script import (
 )
 from model.modes.spatial import Spatial, check_spatial
 from model.modes.timeline import Timeline
-from model.params import annotations, docstring, resolve, signature
+from model.params import WITHOUT_EVENTS, annotations, docstring, resolve, signature
 from model.protocol.agents import FormationAgent
 from model.protocol.controller import Controller, ProtocolError
 from model.protocol.ledger import Ledger
@@ -235,9 +235,10 @@ class FormationModel(Model):
                 )
             script = parse_events(events)
         else:
-            n = 11 if n_agents is None else n_agents
+            n = WITHOUT_EVENTS["n_agents"] if n_agents is None else n_agents
             check_number(n, "n_agents", minimum=1, integer=True)
-            script = generated_arrivals(int(n), "random" if arrival is None else arrival, interval)
+            policy = WITHOUT_EVENTS["arrival"] if arrival is None else arrival
+            script = generated_arrivals(int(n), policy, interval)
         if isinstance(switches, str):
             switches = [switches]
         if not isinstance(switches, Sequence) or isinstance(switches, bytes | bytearray):

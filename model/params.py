@@ -45,6 +45,7 @@ class Keyword:
     choices: tuple[str, ...] | None = None
     in_scenario: bool = True  # a scenario file may set it
     hint: str = "Any"  # its type, as FormationModel's signature annotates it
+    without_events: Any = None  # what None stands for when no scenario events are given
 
 
 def choice(options: Sequence[str], optional: bool = False) -> Callable[[Any, str], object]:
@@ -135,13 +136,14 @@ def _on_off(text: str) -> bool:
 KEYWORDS: tuple[Keyword, ...] = (
     Keyword("n_agents", None, "N, all agents, the initial leader included (11 without events)",
             number(minimum=1, integer=True, optional=True), "--agents", int, in_scenario=True,
+            without_events=11,
             hint="int | None"),
     Keyword("formation", "wedge", "the initial formation F", formation, "--formation",
             choices=FORMATIONS,
             hint="str"),
     Keyword("arrival", None, "which member each newcomer meets (random without events)",
             choice(ARRIVAL_POLICIES, optional=True), "--arrival", choices=ARRIVAL_POLICIES,
-            in_scenario=False,
+            in_scenario=False, without_events="random",
             hint="str | None"),
     Keyword("arrival_interval", 20.0, "time between arrivals (0: all at once)", number(),
             "--arrival-interval", float, in_scenario=False,
@@ -224,6 +226,10 @@ KEYWORDS: tuple[Keyword, ...] = (
 )  # fmt: skip
 BY_NAME: dict[str, Keyword] = {k.name: k for k in KEYWORDS}
 DEFAULTS: dict[str, Any] = {k.name: k.default for k in KEYWORDS}
+#: The values a run without scenario events uses for keywords left None (n_agents, arrival).
+WITHOUT_EVENTS: dict[str, Any] = {
+    k.name: k.without_events for k in KEYWORDS if k.without_events is not None
+}
 #: What a scenario file may hold, in alphabetical order: the keywords it may set, and its own
 #: description.
 SCENARIO_KEYS: tuple[str, ...] = tuple(
