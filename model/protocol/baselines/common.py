@@ -89,7 +89,7 @@ def agent_frame_offset(agent: FormationAgent) -> tuple[float, float]:
     if agent.offset is not None:
         x, y = agent.shown_offset(agent.model.time)
         return (float(x), float(y))
-    return agent.model.frame_offset_of_world(agent.world_pos)
+    return agent.model.frame.offset_of_world(agent.world_pos)
 
 
 class BaselineController:
@@ -193,7 +193,7 @@ class BaselineController:
         ledger = self.ledger
         meta = self.meta.pop(agent, {})
         ledger.joins[agent.join_index] = {
-            "time": ledger._clock(),
+            "time": agent.model.time,
             "arrival_time": agent.arrival_time,
             "size_before": len(ledger.members),
             "met_role": meta.get("met_role", "leader"),
