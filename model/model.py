@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping, Sequence
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -157,7 +158,9 @@ class FormationModel(Model):
         if loss > 0:
             self.network.reliable = ReliableLinks(self, loss, sampler, self.latency)
         self.ledger = Ledger(lambda: self.time)
-        self.rest = Rest(lambda: self.time, self.network, self.timeline.orders, self.stalled_agents)
+        self.rest = Rest(
+            partial(time_of, self), self.network, self.timeline.orders, self.stalled_agents
+        )
         self.failures = Failures(self, beacon_period, beacon_timeout)
         for kind, count in (("fail", p.failures), ("leave", p.leaves)):
             for _ in range(count):
@@ -516,7 +519,8 @@ class FormationModel(Model):
         done = timeline.last_scripted
         if self.spatial is None:
             done = max(done, timeline.last_run)
-        last = max(done, timeline.last_time())
+        events = timeline.events  # (asked twice a tick: no call for the last one's time)
+        last = max(done, events[-1].t if events else 0.0)
         n = self.n_arrivals + 1
         horizon = last + 200.0 * self.latency * (n + 10) + self.rest.motion_end
         if self.spatial is not None:

@@ -124,6 +124,29 @@ def test_a_subscription_to_the_clock_sees_every_tick():
     assert [t for t in seen if t == int(t) and 1 <= t <= 400] == [float(t) for t in range(1, 401)]
 
 
+def test_mesa_s_tick_count_is_model_steps_wherever_a_user_reads_it():
+    # The loop settles Mesa's count of ticks in bulk: at an event, in a step of one's own and
+    # after a run it must read as Mesa itself would have counted.
+    seen: list[tuple[int, int]] = []
+
+    class Counting(FormationModel):
+        def step(self) -> None:
+            seen.append((self._default_schedule.execution_count, self.steps - 1))
+            super().step()
+
+    model = Counting(n_agents=6, rng=2)
+
+    def at_event() -> None:
+        seen.append((model._default_schedule.execution_count, model.steps))
+
+    model.schedule_event(at_event, at=7.5)
+    model.run_to_rest()
+    plain = FormationModel(n_agents=6, rng=2)
+    plain.run_to_rest()
+    assert seen and all(count == expected for count, expected in seen)
+    assert plain._default_schedule.execution_count == plain.steps
+
+
 def test_batch_run_still_ends_at_rest():
     rows = batch_run(
         FormationModel,

@@ -28,8 +28,8 @@ from model.engine.mesa_compat import (
     drop_canceled,
     event_heap,
     mesa_logger,
-    set_time_unobserved,
     time_is_observed,
+    time_setter,
     user_step,
 )
 
@@ -91,6 +91,20 @@ class EventLoop:
     def _process(
         self, until: float, horizon: Callable[[], float] | None, deadline: float | None
     ) -> bool:
+        """Run events up to ``until`` (``_run``), then settle Mesa's count of ticks."""
+        counted = [0]  # ticks run or skipped, handed to Mesa's count when the loop stops
+        try:
+            return self._run(until, horizon, deadline, counted)
+        finally:
+            self.tick.count(counted[0])
+
+    def _run(
+        self,
+        until: float,
+        horizon: Callable[[], float] | None,
+        deadline: float | None,
+        counted: list[int],
+    ) -> bool:
         """Run events up to ``until``; with a horizon, go on one time unit at a time as ``run``.
 
         A tick that follows another with no event between them, before the model's next
@@ -104,6 +118,7 @@ class EventLoop:
         step = user_step(model)
         tick_gen = self.tick
         interval = tick_gen.interval
+        set_time = time_setter(model)
         now = model.time
         observed = time_is_observed(model)
         log_steps = mesa_logger.isEnabledFor(logging.INFO)
@@ -122,7 +137,7 @@ class EventLoop:
                 if tick < limit:  # every tick before the next change does nothing: count them
                     skipped, self._tick_time = ticks_before(tick, limit, until)
                     model.steps += skipped
-                    tick_gen.count(skipped)
+                    counted[0] += skipped
                     self._tick_id = next(EVENT_IDS)
                     continue
             # The common cases first: the next delivery comes strictly before anything else,
@@ -173,7 +188,7 @@ class EventLoop:
                 if observed:
                     model.time = at
                 else:
-                    set_time_unobserved(model, at)
+                    set_time(at)
             if kind == 2:
                 network.deliver_due()
                 clean = False
@@ -182,17 +197,22 @@ class EventLoop:
                 self.ticks_run += 1
                 if log_steps:
                     mesa_logger.info(f"Step {model.steps} at time {now}")
+                if user_code:  # (a step of its own may read Mesa's count: settle it first)
+                    tick_gen.count(counted[0])
+                    counted[0] = 0
                 step()
                 if user_code:
                     observed = time_is_observed(model)
                     log_steps = mesa_logger.isEnabledFor(logging.INFO)
-                tick_gen.count()
+                counted[0] += 1
                 self._tick_time = now + (tick_gen.next_interval() if interval is None else interval)
                 self._tick_id = next(EVENT_IDS)
                 clean = True
                 if skippable:  # (what a later tick may see that this one did not)
                     wake = model.idle_until()
             else:
+                tick_gen.count(counted[0])  # (an event may read Mesa's tick count)
+                counted[0] = 0
                 heappop(mesa_events).execute()
                 now = model.time  # (a callback may itself have moved the clock)
                 observed = time_is_observed(model)  # (or subscribed to it)

@@ -10,6 +10,7 @@ the functions here, so that a Mesa upgrade is checked against this file alone. B
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from heapq import heappop
 from operator import attrgetter
 from typing import TYPE_CHECKING
@@ -32,9 +33,9 @@ mesa_logger = _mesa_logger
 time_of: Callable[[Model], float] = attrgetter("_time")
 
 
-def set_time_unobserved(model: Model, time: float) -> None:
-    """Set the clock as ``Observable.__set__`` does when no one listens to it."""
-    model._time = time
+def time_setter(model: Model) -> Callable[[float], None]:
+    """Set the clock as ``Observable.__set__`` does when no one listens to it (a C call)."""
+    return partial(setattr, model, "_time")
 
 
 def time_is_observed(model: Model) -> bool:

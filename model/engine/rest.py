@@ -97,7 +97,13 @@ class Rest:
 
     def quiet(self) -> bool:
         """Level 3: and the parts below the protocol (spatial motion) idle too."""
-        return self.protocol_quiet() and not any(h.holds() for h in self._holds if not h.protocol)
+        # (asked every tick: the common answer, a message in flight, comes first and cheap)
+        return (
+            self.network.idle
+            and not self._orders
+            and self._clock() >= self.motion_end
+            and not any(h.holds() for h in self._holds)
+        )
 
     def at_rest(self) -> bool:
         """Level 4: and no agent waiting on the protocol."""
