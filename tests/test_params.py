@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import inspect
+import re
+from pathlib import Path
 
 import pytest
 
@@ -49,3 +51,13 @@ def test_a_bad_value_is_one_line_naming_it(name, value):
 def test_an_unknown_keyword_is_named_with_the_allowed_ones():
     with pytest.raises(ValueError, match="unknown keyword 'colour'; allowed: n_agents, formation"):
         check_keywords({"colour": "red"})
+
+
+def test_the_readme_s_keyword_table_names_every_keyword_and_no_other():
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    table = readme.split("| keyword | meaning | default |", 1)[1].split("\n\n", 1)[0]
+    rows = [line.split("|")[1:3] for line in table.splitlines()[1:]]
+    first = {n for key, _ in rows for n in re.findall(r"`(\w+)`", key)}
+    anywhere = {n for key, meaning in rows for n in re.findall(r"`(\w+)`", key + meaning)}
+    assert first <= set(BY_NAME), "the README's table names a keyword the model lacks"
+    assert set(BY_NAME) <= anywhere, "add the keyword's line to the README's table"
