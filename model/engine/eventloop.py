@@ -166,10 +166,13 @@ class EventLoop:
                 # the next.
                 if deadline is not None and perf_counter() > deadline:
                     return False
-                if not model.running or now >= horizon():
+                if not model.running:
+                    return True
+                limit = horizon()  # (asked once a step: nothing between two asks changes it)
+                if now >= limit:
                     return True
                 idle = clean and skippable
-                until = self._next_stop(now, min(horizon(), head_time, due, wake), idle)
+                until = self._next_stop(now, min(limit, head_time, due, wake), idle)
                 continue
             else:  # the earliest of the three sources, by (time, priority, creation id)
                 kind = 0
