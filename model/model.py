@@ -16,6 +16,7 @@ from model.engine.clock import CLOCK_LIMIT, check_clock
 from model.engine.engines import check_engine
 from model.engine.eventloop import EventLoop
 from model.engine.mesa_compat import time_of
+from model.engine.messages import MessageEngine
 from model.engine.network import LATENCY_MODELS, Network, make_latency_sampler
 from model.engine.reliable import ReliableLinks, check_loss
 from model.engine.rest import Rest
@@ -65,8 +66,8 @@ class FormationModel(Model):
     engine with loss ...) raise a one-line ValueError here.
     """
 
-    def __init__(self, **keywords: Any) -> None:
-        p = resolve(keywords)  # every keyword (model.params.KEYWORDS), the defaults filled in
+    def __init__(self, *args: Any, **keywords: Any) -> None:
+        p = resolve(keywords, args)  # every keyword (model.params.KEYWORDS), defaults filled in
         arrival, loss = p.arrival, p.loss
         self.formation = parse_formation(p.formation)
         check_clock(check_number(p.latency, "latency", strict=True), "latency")
@@ -88,8 +89,10 @@ class FormationModel(Model):
         if not isinstance(p.trace, bool):
             raise ValueError(f"trace {p.trace!r}: expected true or false")
         engine_class = check_engine(p.engine, p.latency_model, p.timed_moves, p.trace, p.mode)
-        if p.rng is not None and (isinstance(p.rng, bool) or not isinstance(p.rng, int)):
-            raise ValueError(f"rng {p.rng!r}: expected an integer seed or None")
+        if p.rng is not None and (
+            isinstance(p.rng, bool) or not isinstance(p.rng, int) or p.rng < 0
+        ):
+            raise ValueError(f"rng {p.rng!r}: expected a non-negative integer seed or None")
         beacon_period, beacon_timeout = check_beacons(p.beacon_period, p.beacon_timeout)
         spatial = check_spatial(
             p.mode,
@@ -157,10 +160,9 @@ class FormationModel(Model):
         )
         if loss > 0:
             self.network.reliable = ReliableLinks(self, loss, sampler, self.latency)
-        self.ledger = Ledger(lambda: self.time)
-        self.rest = Rest(
-            partial(time_of, self), self.network, self.timeline.orders, self.stalled_agents
-        )
+        clock = partial(time_of, self)  # (a partial, not a lambda: a deep copy reads its own)
+        self.ledger = Ledger(clock)
+        self.rest = Rest(clock, self.network, self.timeline.orders, self.stalled_agents)
         self.failures = Failures(self, beacon_period, beacon_timeout)
         for kind, count in (("fail", p.failures), ("leave", p.leaves)):
             for _ in range(count):
@@ -170,7 +172,7 @@ class FormationModel(Model):
         if p.trace:
             self.network.trace = []
         self.event_loop = EventLoop(self, FormationModel.step)
-        self.frame = Frame(lambda: self.time, self.heading, self.spacing, self.formation_velocity)
+        self.frame = Frame(clock, self.heading, self.spacing, self.formation_velocity)
         self.time_to_rest: float | None = None
         self._last_observed: tuple = ()
 
@@ -183,16 +185,17 @@ class FormationModel(Model):
         self.controller = Controller(self.network.send, self.ledger)
         self.mode = p.mode
         self.spatial = Spatial(self, spatial, n_free) if p.mode == "spatial" else None
-        rest = self.rest
-        rest.hold("scripted events still to come", lambda: self.timeline.busy)
+        rest = self.rest  # what holds a run open, in the order not_at_rest names it
+        rest.hold("scripted events still to come", self._script_holds)
+        rest.hold("switch orders waiting for a leader", self._orders_hold)
         rest.hold(
             "a failure or leave waiting for the next rest, or its heal under way",
-            lambda: self.failures.busy,
+            self._departures_hold,
         )
-        rest.hold(rest.motion_reason, lambda: self.engine.busy)
+        rest.hold(rest.motion_reason, self._engine_holds)
         if self.spatial is not None:
             self.ledger.on_join.append(self.spatial.note_join)
-            rest.hold(self.spatial.unrest, lambda: not self.spatial.idle(), protocol=False)
+            rest.hold(self.spatial.unrest, self._spatial_holds, protocol=False)
 
         for t in sorted({e.t for e in script}):
             self.schedule_event(self.run_script, at=t)
@@ -211,6 +214,43 @@ class FormationModel(Model):
             }
         )
         self.running = True
+
+    # --- what holds the run open (model.engine.rest; bound methods, so a copy asks itself) ---
+    def _script_holds(self) -> bool:
+        return self.timeline.busy
+
+    def _orders_hold(self) -> bool:
+        return bool(self.timeline.orders)
+
+    def _departures_hold(self) -> bool:
+        return self.failures.busy
+
+    def _engine_holds(self) -> bool:
+        return self.engine.busy
+
+    def _spatial_holds(self) -> bool:
+        return not self.spatial.idle()
+
+    @property
+    def network(self) -> Network:
+        """The message network (replaceable: the explorer puts its own FIFO channels here)."""
+        return self._network
+
+    @network.setter
+    def network(self, network: Network) -> None:
+        self._network = network
+        rest = self.__dict__.get("rest")
+        if rest is not None:  # "no message in flight" asks the network in place now
+            rest.network = network
+
+    @property
+    def waves(self) -> MessageEngine | None:
+        """The wave engine, when it runs this model (``engine``'s object otherwise)."""
+        return self.engine if self.engine.name == "waves" else None
+
+    def note_motion(self, end: float) -> None:
+        """A protocol action under way (a timed move, an applied wave) ends at this time."""
+        self.rest.note_motion(end)
 
     # --- construction ----------------------------------------------------------------
     @classmethod

@@ -15,6 +15,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, make_dataclass
 from typing import Any
 
+from model.engine.clock import check_clock
 from model.engine.engines import ENGINES
 from model.engine.network import LATENCY_MODELS
 from model.engine.reliable import check_loss
@@ -28,7 +29,7 @@ from model.modes.script import (
     parse_switch,
 )
 from model.modes.spatial import MODES
-from model.world.geometry import unit_heading
+from model.world.geometry import check_scale, unit_heading
 from model.world.obstacles import parse_obstacles
 
 
@@ -62,14 +63,26 @@ def choice(options: Sequence[str], optional: bool = False) -> Callable[[Any, str
 
 
 def number(
-    *, minimum: float = 0.0, strict: bool = False, integer: bool = False, optional: bool = False
+    *,
+    minimum: float = 0.0,
+    strict: bool = False,
+    integer: bool = False,
+    optional: bool = False,
+    clock: bool = False,
+    scale: bool = False,
 ) -> Callable[[Any, str], object]:
-    """A check: a finite number at or above (strict: above) a minimum (or None, if optional)."""
+    """A check: a finite number at or above (strict: above) a minimum (or None, if optional);
+    with ``clock``, a time the clock can count; with ``scale``, a length or speed in range."""
 
     def check(value: Any, where: str) -> object:
         if value is None and optional:
             return value
-        return check_number(value, where, minimum=minimum, strict=strict, integer=integer)
+        value = check_number(value, where, minimum=minimum, strict=strict, integer=integer)
+        if clock:
+            check_clock(value, where)
+        if scale:
+            check_scale(value, where)
+        return value
 
     return check
 
@@ -82,9 +95,9 @@ def boolean(value: Any, where: str) -> object:
 
 
 def seed(value: Any, where: str) -> object:
-    """A check: an integer seed or None."""
-    if value is not None and (isinstance(value, bool) or not isinstance(value, int)):
-        raise ValueError(f"{where} {value!r}: expected an integer seed or None")
+    """A check: a non-negative integer seed or None."""
+    if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 0):
+        raise ValueError(f"{where} {value!r}: expected a non-negative integer seed or None")
     return value
 
 
@@ -145,17 +158,17 @@ KEYWORDS: tuple[Keyword, ...] = (
             choice(ARRIVAL_POLICIES, optional=True), "--arrival", choices=ARRIVAL_POLICIES,
             in_scenario=False, without_events="random",
             hint="str | None"),
-    Keyword("arrival_interval", 20.0, "time between arrivals (0: all at once)", number(),
+    Keyword("arrival_interval", 20.0, "time between arrivals (0: all at once)", number(clock=True),
             "--arrival-interval", float, in_scenario=False,
             hint="float"),
     Keyword("latency", 1.0, "message latency (mean, for the random models)",
-            number(strict=True), "--latency", float,
+            number(strict=True, clock=True), "--latency", float,
             hint="float"),
     Keyword("latency_model", "constant", "constant, uniform (0.5-1.5 latency) or exponential",
             choice(LATENCY_MODELS), "--latency-model", choices=LATENCY_MODELS,
             hint="str"),
-    Keyword("spacing", 1.0, "d, the distance between neighbouring slots", number(strict=True),
-            "--spacing", float,
+    Keyword("spacing", 1.0, "d, the distance between neighbouring slots",
+            number(strict=True, scale=True), "--spacing", float,
             hint="float"),
     Keyword("heading", (0.0, 1.0), "the formation's heading, a 2-vector", heading,
             hint="Sequence[float]"),
@@ -167,8 +180,8 @@ KEYWORDS: tuple[Keyword, ...] = (
     Keyword("sequential", False, "each arrival waits for rest, then arrival_interval", boolean,
             "--sequential", _on_off, in_scenario=False,
             hint="bool"),
-    Keyword("formation_velocity", 0.0, "fv, the formation's speed along its heading", number(),
-            "--formation-velocity", float,
+    Keyword("formation_velocity", 0.0, "fv, the formation's speed along its heading",
+            number(scale=True), "--formation-velocity", float,
             hint="float"),
     Keyword("timed_moves", False, "moves take distance / fv instead of completing at once",
             boolean, "--timed-moves", _on_off,
@@ -180,7 +193,7 @@ KEYWORDS: tuple[Keyword, ...] = (
             number(strict=True), "--searching-velocity", float,
             hint="float"),
     Keyword("beacon_period", 1.0, "time between the members' HELLO beacons",
-            number(strict=True), "--beacon-period", float,
+            number(strict=True, clock=True), "--beacon-period", float,
             hint="float"),
     Keyword("beacon_range", 30.0, "distance within which a beacon is heard (spatial mode)",
             number(strict=True), "--beacon-range", float,
@@ -191,17 +204,18 @@ KEYWORDS: tuple[Keyword, ...] = (
     Keyword("contact_range", 1.0, "a free agent this close to a member meets it (spatial mode)",
             number(strict=True), "--contact-range", float,
             hint="float"),
-    Keyword("obstacles", (), "circles and rectangles in world coordinates (spatial mode)",
+    Keyword("obstacles", (), "circles {'circle': [x, y, r]} and rectangles "
+            "{'rect': [x0, y0, x1, y1]} in world coordinates (spatial mode)",
             obstacles,
             hint="Sequence[Mapping[str, Sequence[float]]]"),
     Keyword("recovery_timeout", 60.0, "a member still detouring after this leaves and searches",
-            number(strict=True), "--recovery-timeout", float,
+            number(strict=True, clock=True), "--recovery-timeout", float,
             hint="float"),
     Keyword("loss", 0.0, "probability that a transmission is lost, in [0, 0.5)", loss,
             "--loss", float,
             hint="float"),
     Keyword("beacon_timeout", None, "a neighbour silent this long is taken for failed "
-            "(default 2.5 beacon periods)", number(strict=True, optional=True),
+            "(default 2.5 beacon periods)", number(strict=True, optional=True, clock=True),
             "--beacon-timeout", float,
             hint="float | None"),
     Keyword("failures", 0, "members that fail one at a time after assembly",
@@ -261,7 +275,7 @@ def signature() -> inspect.Signature:
     params = [inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD)]
     params += [
         inspect.Parameter(
-            k.name, inspect.Parameter.KEYWORD_ONLY, default=k.default, annotation=k.hint
+            k.name, inspect.Parameter.POSITIONAL_OR_KEYWORD, default=k.default, annotation=k.hint
         )
         for k in KEYWORDS
     ]
@@ -280,12 +294,24 @@ Params.__doc__ = "One run's FormationModel keywords, every one present (model.pa
 Params.__module__ = __name__
 
 
-def resolve(given: Mapping[str, Any]) -> Any:
-    """The Params of these keywords (defaults for the rest); ValueError naming an unknown one."""
+def resolve(given: Mapping[str, Any], positional: Sequence[Any] = ()) -> Any:
+    """The Params of these values (defaults for the rest); ValueError naming a bad argument.
+
+    Positional values are taken in the table's order, as the signature lists them.
+    """
+    if len(positional) > len(KEYWORDS):
+        raise ValueError(
+            f"{len(positional)} positional arguments: FormationModel takes at most "
+            f"{len(KEYWORDS)} ({', '.join(BY_NAME)}); give keywords"
+        )
     unknown = [name for name in given if name not in BY_NAME]
     if unknown:
         raise ValueError(f"unknown keyword {unknown[0]!r}; allowed: {', '.join(BY_NAME)}")
-    return Params(**given)
+    named = dict(zip(BY_NAME, positional, strict=False))
+    twice = [name for name in named if name in given]
+    if twice:
+        raise ValueError(f"{twice[0]} given both by position and as a keyword: give it once")
+    return Params(**named, **given)
 
 
 def annotations() -> dict[str, str]:
@@ -296,5 +322,9 @@ def annotations() -> dict[str, str]:
 def docstring(summary: str) -> str:
     """A docstring: the summary, then every keyword with its default and meaning, in order."""
     lines = [inspect.cleandoc(summary), "", "Keywords (the table model.params.KEYWORDS):"]
-    lines += [f"    {k.name} = {k.default!r}: {k.doc}." for k in KEYWORDS]
+    lines += [
+        f"    {k.name} = {k.default!r}: {k.doc}"
+        + (f" (one of {', '.join(k.choices)})." if k.choices else ".")
+        for k in KEYWORDS
+    ]
     return "\n".join(lines) + "\n"

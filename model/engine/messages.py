@@ -30,6 +30,17 @@ class MessageEngine:
         self.ledger = model.ledger
         self.busy = False  # work applied in bulk whose last message is not yet due
 
+    def __str__(self) -> str:
+        return self.name
+
+    def __eq__(self, other: object) -> bool:
+        """An engine compares equal to its name, as ``model.engine`` did when it was the name."""
+        if isinstance(other, str):
+            return other == self.name
+        return other is self
+
+    __hash__ = object.__hash__
+
     def check_idle(self, what: str) -> None:
         """Refuse an outside call the engine cannot take now (this one takes every call)."""
 

@@ -13,8 +13,8 @@ nested levels, each the one before and more (docs/protocol.md section 8):
 4. ``at_rest``: and no agent waiting on the protocol (deferred mail, a hold, a switch, orders,
    a split or relink, a newcomer not yet placed).
 
-The parts register what they hold (``hold``), in the order ``why_not`` names them, after the
-messages in flight and the orders waiting.
+The parts register what they hold (``hold``), in the order ``why_not`` names them after the
+messages in flight (the orders waiting for a leader are registered too: level 1 asks for them).
 """
 
 from __future__ import annotations
@@ -111,10 +111,10 @@ class Rest:
 
     def why_not(self) -> str | None:
         """Why the run is not at rest, in one line (the first part that holds it); None at rest."""
+        if self.at_rest():
+            return None
         if not self.network.idle:
             return "messages in flight"
-        if self._orders:
-            return "switch orders waiting for a leader"
         for protocol in (True, False):
             for hold in self._holds:
                 if hold.protocol is protocol and hold.holds():
@@ -124,4 +124,4 @@ class Rest:
             if protocol and self.moving():
                 return self.motion_reason()
         stuck = sorted(a.unique_id for a in self._waiting_agents())
-        return f"agents {stuck} still waiting on the protocol" if stuck else None
+        return f"agents {stuck} still waiting on the protocol"

@@ -67,8 +67,8 @@ class FormationAgent(ContinuousSpaceAgent):
         # Where the agent is: a frame offset once in formation, a world point while free.
         self.offset: list[float] | None = None
         self.world_pos = np.asarray(world_pos, dtype=float)
-        self._motion_from: tuple[float, float] = (0.0, 0.0)
-        self._motion_start = 0.0
+        self.motion_from: tuple[float, float] = (0.0, 0.0)
+        self.motion_start = 0.0
         self.motion_end = 0.0
         self.join_index = -1
         self.arrival_time = 0.0
@@ -181,18 +181,18 @@ class FormationAgent(ContinuousSpaceAgent):
         if not model.timed_moves:
             return
         dist = math.hypot(self.offset[0] - start[0], self.offset[1] - start[1]) * model.spacing
-        self._motion_from = start
-        self._motion_start = model.time
+        self.motion_from = start
+        self.motion_start = model.time
         self.motion_end = model.time + dist / model.formation_velocity
         model.rest.note_motion(self.motion_end)
 
     def shown_offset(self, time: float) -> tuple[float, float]:
         """Where the agent physically is, in the frame, at a time (lags the slot in timed mode)."""
         x, y = self.offset
-        if time >= self.motion_end or self.motion_end <= self._motion_start:
+        if time >= self.motion_end or self.motion_end <= self.motion_start:
             return (x, y)
-        frac = (time - self._motion_start) / (self.motion_end - self._motion_start)
-        fx, fy = self._motion_from
+        frac = (time - self.motion_start) / (self.motion_end - self.motion_start)
+        fx, fy = self.motion_from
         return (fx + (x - fx) * frac, fy + (y - fy) * frac)
 
     def sync_position(self) -> None:

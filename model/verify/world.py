@@ -29,7 +29,7 @@ from model.verify.case import Case
 
 #: Agent fields that are not protocol state: motion, and the accounting that never feeds back.
 NOT_STATE = frozenset(
-    {"model", "unique_id", "world_pos", "heading", "detour", "_motion_from", "_motion_start"}
+    {"model", "unique_id", "world_pos", "heading", "detour", "motion_from", "motion_start"}
     | {"motion_end", "join_index", "met", "arrival_time", "last_counted_join", "switch_cause"}
 )
 #: Model fields saved and restored with each state (the leader and the join account).
@@ -134,7 +134,6 @@ class World:
         ]
         self.network = FifoNetwork(model)
         model.network = self.network
-        model.rest.network = self.network  # (what "no message in flight" looks at)
         model.controller.send = self.network.send  # the controller's one way out
         self.agents: tuple[FormationAgent, ...] = tuple(sorted(model.agents, key=_uid))
         self.by_id = {a.unique_id: a for a in self.agents}

@@ -11,5 +11,7 @@ run back to the per-message path otherwise; ``hops`` times each hop as the netwo
 """
 
 from model.engine.waves.engine import WaveEngine
+from model.engine.waves.hops import HopClock
+from model.engine.waves.store import ChainStore
 
-__all__ = ["WaveEngine"]
+__all__ = ["ChainStore", "HopClock", "WaveEngine"]

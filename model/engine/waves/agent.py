@@ -20,7 +20,8 @@ class WaveAgent(FormationAgent):
 
     @offset.setter
     def offset(self, value: list[float] | None) -> None:
-        engine = self.model.engine
-        if engine.store.owns:
-            engine.release()
+        # (an agent being built has no offset in the arrays: nothing to write back for it;
+        # releasing then would make every arrival reload the whole chain)
+        if "stored_offset" in self.__dict__ and self.model.engine.store.owns:
+            self.model.engine.release()
         self.stored_offset = value

@@ -113,7 +113,8 @@ class WaveEngine(MessageEngine):
         model = self.model
         leader = self.ledger.leader
         quiet = (
-            model.rest.messages_quiet()
+            isinstance(newcomer, WaveAgent)  # (another agent's offset the arrays cannot keep)
+            and model.rest.messages_quiet()
             and leader.is_leader
             and leader.ready
             and not leader.switching
@@ -122,7 +123,10 @@ class WaveEngine(MessageEngine):
             and member.SF is Status.IN_FORMATION
         )
         if quiet and not self._fresh():
-            self.store.load(leader, room=2 * (model.n_arrivals + 2) + 8)
+            if not all(isinstance(m, WaveAgent) for m in self.ledger.members):
+                quiet = False
+            else:
+                self.store.load(leader, room=2 * (model.n_arrivals + 2) + 8)
         plan = (
             plan_join(self.store, member, walked, leader, model.time, model.latency)
             if quiet

@@ -40,6 +40,7 @@ class ChainStore:
         self.r_all = 0
         self.r_side = [0, 0, 0]
         self.formation = Formation.WEDGE
+        self.loads = 0  # times the arrays were filled from the agents (once per quiet stretch)
 
     def load(self, leader: FormationAgent, room: int) -> None:
         """Take the formation at rest from the agents into the arrays (room: spare slots a side)."""
@@ -73,6 +74,7 @@ class ChainStore:
         self.r_all, self.r_side = 0, [0, 0, 0]
         self.formation = leader.F
         self.owns = True
+        self.loads += 1
 
     def release(self, received: MutableMapping[int, int]) -> None:
         """Write the lazy offsets back into the agents and add the counts to ``received``."""
