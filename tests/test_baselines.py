@@ -310,3 +310,20 @@ def test_the_measured_table_is_the_runs_means(tmp_path):
     assert "## Table 4.1, measured" in text and "cost to heal" in text
     assert (tmp_path / "table41_messages_per_join.png").exists()
     assert table41.thesis_only(results).runs["protocol"].eq("thesis").all()
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    runs(sequential=False),  # (sequential with timed moves stalls the thesis's runs too)
+    st.sampled_from([(0.5, False), (0.5, True), (2.0, True)]),
+    st.sampled_from([0, 1]),
+)
+def test_a_moving_frame_and_timed_moves_change_no_outcome_but_time(kwargs, motion, failures):
+    kwargs["formation_velocity"], kwargs["timed_moves"] = motion
+    protocol = kwargs["protocol"]
+    if failures and protocol != "templates" and kwargs["n_agents"] >= 3:
+        kwargs.update(failures=1, loss=0.0, latency_model="constant")
+    _, snap = run(kwargs)
+    assert snap["at_rest"], snap.get("not_at_rest")
+    assert violations(snap, protocol) == []
+    assert all(h["valid"] for h in snap["heals"])
