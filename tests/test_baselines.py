@@ -144,7 +144,7 @@ def test_a_switch_costs_the_formula(protocol, start, target, n, seed):
         ({"protocol": "templates", "switches": ["line@10"]}, "templates cannot switch"),
         ({"protocol": "assigned", "engine": "waves"}, "assigned runs on the message engine"),
         ({"protocol": "templates", "failures": 1}, "templates has no heal"),
-        ({"protocol": "friends", "leaves": 1}, "friends has no graceful leave"),
+        ({"protocol": "templates", "leaves": 1}, "templates has no heal"),
         ({"protocol": "assigned", "failures": 1, "loss": 0.1}, "needs loss-free links"),
         (
             {"protocol": "assigned", "failures": 1, "latency_model": "exponential"},
@@ -327,3 +327,35 @@ def test_a_moving_frame_and_timed_moves_change_no_outcome_but_time(kwargs, motio
     assert snap["at_rest"], snap.get("not_at_rest")
     assert violations(snap, protocol) == []
     assert all(h["valid"] for h in snap["heals"])
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.sampled_from(["assigned", "friends"]),
+    st.sampled_from(FORMATIONS),
+    st.integers(3, 24),
+    st.integers(1, 3),
+    st.sampled_from(["random", "leader", "left_end", "right_end"]),
+    st.sampled_from(["constant", "uniform", "exponential"]),
+    st.sampled_from([0.0, 0.1]),
+    st.integers(0, 2**16),
+)
+def test_a_graceful_leave_costs_a_notice_and_the_heal(
+    protocol, shape, n, leaves, target, latency_model, loss, seed
+):
+    leaves = min(leaves, n - 2)
+    model = FormationModel(
+        n_agents=n, formation=shape, arrival_interval=2.0, latency_model=latency_model,
+        loss=loss, leaves=leaves, fail_target=target, rng=seed, protocol=protocol,
+    )  # fmt: skip
+    snap = model.run_to_rest()
+    assert snap["at_rest"] and violations(snap, protocol) == []
+    heals = snap["heals"]
+    assert len(heals) == leaves and all(h["valid"] for h in heals)
+    assert by_signal(snap, "Leave notice") + by_signal(snap, "Hand-over") == leaves
+    for h in heals:  # the notice (or the hand-over), then the method's own heal
+        m = h["size_before"]
+        if protocol == "friends":
+            assert h["messages"] == 1 + (m - 2)
+        else:  # positions of the m - 2 followers left, and up to one assign each
+            assert 1 + 2 * (m - 2) <= h["messages"] <= 1 + 3 * (m - 2)

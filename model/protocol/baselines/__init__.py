@@ -42,14 +42,14 @@ _LACKS: dict[str, tuple[tuple[str, Callable[[Any], bool], str], ...]] = {
     name: (
         ("engine", lambda v: v != "messages", "runs on the message engine only"),
         ("mode", lambda v: v != "scripted", "has scripted arrivals only (no beacon search)"),
-        ("leaves", bool, "has no graceful leave in this model"),
-        ("departures", bool, "takes failures by the failures keyword only"),
+        ("departures", bool, "takes failures and leaves by the failures and leaves keywords only"),
     )
     for name in BASELINES
 }
 _LACKS["templates"] += (
     ("switches", bool, "cannot switch formations (Table 4.1)"),
     ("failures", bool, "has no heal: a gap in a chain of attachment points stays open"),
+    ("leaves", bool, "has no heal: a gap in a chain of attachment points stays open"),
 )
 #: What the failures of a method need: (keyword, test of its value, why).
 _FAILURES_NEED: dict[str, tuple[tuple[str, Callable[[Any], bool], str], ...]] = {

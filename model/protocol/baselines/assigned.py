@@ -117,6 +117,9 @@ class Assigned(BaselineController):
             S.POSITION_REPLY: self._on_reply,
             S.ASSIGN: self._on_assign,
             Signal.SILENCE: self._on_silence,
+            Signal.DEPART: self._on_depart,
+            S.LEAVE_NOTICE: self._on_report,
+            S.HAND_OVER: self._on_hand_over,
             S.FAILURE_REPORT: self._on_report,
             S.ELECTION: self._on_election,
             S.ELECTION_ANSWER: self._on_answer,
@@ -215,6 +218,27 @@ class Assigned(BaselineController):
 
     def _on_report(self, msg: Message) -> None:
         self._lost(msg.payload.agent, msg.cause)
+
+    def _on_depart(self, msg: Message) -> None:
+        """A member leaves gracefully: it tells the leader, or, leading, hands its book on."""
+        agent = msg.receiver
+        if agent is not self.leader:
+            self.send(S.LEAVE_NOTICE, agent, self.leader, msg.cause, Note(agent=agent))
+            return
+        successor = max(self.book, key=lambda a: a.unique_id)  # the highest id, as bully's
+        self.send(S.HAND_OVER, agent, successor, msg.cause, Note(agent=agent))
+
+    def _on_hand_over(self, msg: Message) -> None:
+        """The successor leads: the leader's slot, the book it was handed, a reassignment."""
+        agent, old = msg.receiver, msg.payload.agent
+        self.failed.add(old)
+        self.book.pop(agent, None)
+        self.leader = agent
+        self.ledger.note_takeover(agent)
+        agent.R = Role.LEADER
+        self.take_slot(agent, self.formation, ("leader", 0), None, None)
+        self.queue.append(Round("heal", msg.cause))
+        self._next_round()
 
     def _lost(self, failed: FormationAgent, cause: Any) -> None:
         """The leader drops a failed follower from its book and reassigns the rest."""

@@ -34,6 +34,8 @@ class BaselineSignal(StrEnum):  # (ELECTION_TIMER is no message: see UNCOUNTED)
     POSITION_REPLY = "Position reply"
     ASSIGN = "Assign"
     FAILURE_REPORT = "Failure report"
+    LEAVE_NOTICE = "Leave notice"
+    HAND_OVER = "Hand-over"
     ELECTION = "Election"
     ELECTION_ANSWER = "Election answer"
     COORDINATOR = "Coordinator"

@@ -69,6 +69,9 @@ class Friends(BaselineController):
             S.ID_LIST: self._on_list,
             Signal.SILENCE: self._on_silence,
             S.FAILURE_REPORT: self._on_report,
+            Signal.DEPART: self._on_depart,
+            S.LEAVE_NOTICE: self._on_report,
+            S.HAND_OVER: self._on_hand_over,
         }
 
     def discovered(self, agent: FormationAgent, member: FormationAgent, cause: Any) -> None:
@@ -181,6 +184,23 @@ class Friends(BaselineController):
             self.send(S.FAILURE_REPORT, agent, self.conductor, msg.cause, Note(agent=failed))
 
     def _on_report(self, msg: Message) -> None:
+        self._drop(msg.payload.agent, msg.cause)
+
+    def _on_depart(self, msg: Message) -> None:
+        """A member leaves gracefully: it tells the conductor, or, conducting, the next id."""
+        agent = msg.receiver
+        if agent is not self.conductor:
+            self.send(S.LEAVE_NOTICE, agent, self.conductor, msg.cause, Note(agent=agent))
+            return
+        order = self.order[agent]
+        successor = self.by_id[order[1]]
+        self.send(S.HAND_OVER, agent, successor, msg.cause, Note(agent=agent))
+
+    def _on_hand_over(self, msg: Message) -> None:
+        agent = msg.receiver
+        self.conductor = agent
+        agent.R = Role.LEADER
+        self.ledger.note_takeover(agent)
         self._drop(msg.payload.agent, msg.cause)
 
     def _drop(self, failed: FormationAgent, cause: Any) -> None:
