@@ -132,6 +132,10 @@ def measured_table(runs: pd.DataFrame, policy: str = "random") -> pd.DataFrame:
             row[f"{title} at n = {top}"] = round(float(at[column].mean()), 1)
             row[f"{title}: growth"] = _exponent(part, column, start)
         row[f"final side difference at n = {top}"] = round(float(at["side_difference"].mean()), 1)
+        moves = at["moves"].mean() if "moves" in at else float("nan")
+        row[f"slot changes of placed members at n = {top}"] = (
+            "not counted" if pd.isna(moves) else round(float(moves), 1)
+        )
         sw = switched[switched["protocol"] == method]
         sw_top = sw[sw["n_agents"] == top]
         if sw.empty:
