@@ -117,9 +117,10 @@ def _start(runs: pd.DataFrame) -> int:
 
 def measured_table(runs: pd.DataFrame, policy: str = "random") -> pd.DataFrame:
     """Per method, at the largest n with this arrival policy: the means and growth exponents."""
-    plain = _plain(runs)
-    plain = plain[plain["arrival"] == policy]
-    top = int(plain["n_agents"].max())
+    everything = _plain(runs)
+    everything = everything[everything["arrival"] == policy]
+    top = common_top(everything)
+    plain = everything[everything["n_agents"] <= top]
     start = _start(plain)
     switched = runs[(runs["switches"].fillna("") != "") & (runs["loss"] == 0)]
     switched = switched[switched["arrival"] == policy]
@@ -144,8 +145,20 @@ def measured_table(runs: pd.DataFrame, policy: str = "random") -> pd.DataFrame:
         else:
             row[f"switch cost at n = {top}"] = round(float(sw_top["switch_messages"].mean()), 1)
             row["switch cost: growth"] = _exponent(sw, "switch_messages", _start(sw))
+        beyond = everything[(everything["protocol"] == method)]
+        big = int(beyond["n_agents"].max())
+        if big > top:  # a method that goes on further (the thesis's, on the wave engine)
+            at_big = beyond[beyond["n_agents"] == big]
+            for column, title, _ in QUANTITIES[:4]:
+                row[f"{title} at n = {big}"] = round(float(at_big[column].mean()), 1)
+                row[f"{title}: growth to n = {big}"] = _exponent(beyond, column, _start(beyond))
         rows.append(row)
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows).fillna("—")
+
+
+def common_top(runs: pd.DataFrame) -> int:
+    """The largest n that every method present reaches."""
+    return int(min(runs[runs["protocol"] == m]["n_agents"].max() for m in _methods(runs)))
 
 
 def _by_metric(table: pd.DataFrame) -> pd.DataFrame:
@@ -180,7 +193,7 @@ def words_table(runs: pd.DataFrame) -> pd.DataFrame:
 def balance_table(runs: pd.DataFrame) -> pd.DataFrame:
     """Largest and final side difference at the largest n, per method and arrival policy."""
     plain = _plain(runs)
-    top = int(plain["n_agents"].max())
+    top = common_top(plain)
     at = plain[plain["n_agents"] == top]
     table = (
         at.groupby(["protocol", "arrival"])[["side_difference_max", "side_difference"]]
@@ -311,7 +324,8 @@ def verdict(runs: pd.DataFrame) -> list[str]:
     table = measured_table(runs)
     if "thesis" not in set(table["method"]):
         return []
-    top = int(_plain(runs)["n_agents"].max())
+    random = _plain(runs)
+    top = common_top(random[random["arrival"] == "random"])
     out = []
     titles = [(f"{t} at n = {top}", f"{t}: growth") for _, t, _ in QUANTITIES]
     titles.append((f"switch cost at n = {top}", "switch cost: growth"))
@@ -358,7 +372,9 @@ def blocks(results: Results, out: Path) -> list[Block]:
         Block(
             "p",
             "Measured, random arrivals, joins one at a time: means at the largest n and growth "
-            f"exponents over the largest {MAIN_SIZES} sizes. {RULE}",
+            f"exponents over the largest {MAIN_SIZES} sizes all methods reach; the thesis's "
+            "protocol also on the wave engine beyond them, with its exponent over its own "
+            f"largest {MAIN_SIZES} sizes. {RULE}",
         ),
         Block("table", table=_by_metric(measured_table(runs))),
         Block("h2", "Table 4.1, measured: where the thesis's protocol wins and loses"),

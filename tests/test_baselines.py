@@ -201,7 +201,9 @@ def test_the_baselines_sweep_leaves_out_what_a_method_cannot_run():
     sweep = load_sweep(resolve_sweep("baselines"))
     points = [p for p, _ in sweep.combinations()]
     assert {p["protocol"] for p in points} == {"thesis", "assigned", "friends", "templates"}
-    assert max(p["n_agents"] for p in points) == 512
+    assert max(p["n_agents"] for p in points if p["protocol"] != "thesis") == 512
+    beyond = [p for p in points if p["n_agents"] > 512]  # the thesis's, on the wave engine
+    assert beyond and all(p["protocol"] == "thesis" and p["engine"] == "waves" for p in beyond)
     assert not [p for p in points if p["protocol"] == "templates" and p["switches"]]
     assert not [p for p in points if p["loss"] and (p["switches"] or p["arrival"] != "random")]
     assert {p["arrival"] for p in points if p["switches"]} == {"random"}
