@@ -19,7 +19,7 @@ messages in flight (the orders waiting for a leader are registered too: level 1 
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
@@ -87,6 +87,12 @@ class Rest:
         """Level 1: no message in flight and no switch order waiting for a leader."""
         return self.network.idle and not self._orders
 
+    def nobody_waiting(self, agents: Iterable[FormationAgent] | None = None) -> bool:
+        """No agent (of these, or of the run) waiting on the protocol: level 4's own term."""
+        if agents is None:
+            return not self._waiting_agents()
+        return not any(a.waiting for a in agents)
+
     def protocol_quiet(self) -> bool:
         """Level 2: and no protocol move under way and no part holding the run open."""
         return (
@@ -107,7 +113,7 @@ class Rest:
 
     def at_rest(self) -> bool:
         """Level 4: and no agent waiting on the protocol."""
-        return self.quiet() and not self._waiting_agents()
+        return self.quiet() and self.nobody_waiting()
 
     def why_not(self) -> str | None:
         """Why the run is not at rest, in one line (the first part that holds it); None at rest."""

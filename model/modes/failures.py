@@ -126,7 +126,7 @@ class Failures:
             self._open is None
             and model.rest.messages_quiet()
             and model.time >= self._moving_until()
-            and not model.stalled_agents()
+            and model.rest.nobody_waiting()
             and len(model.members) >= 2
         )
 

@@ -517,7 +517,7 @@ class Spatial:
         return (
             len(model.members) > 1
             and model.rest.messages_quiet()
-            and not any(a.waiting for a in model.members)  # (no wave to race the relink)
+            and model.rest.nobody_waiting(model.members)  # (no wave to race the relink)
             and not model.failures.healing
         )
 
