@@ -40,7 +40,7 @@ arrival_interval = 1.0
 # Long enough (a few seconds) to be killed half way.
 SLOW = """
 description = "slow enough to kill"
-seeds = 12
+seeds = 36  # (about 6 s of runs here: a signal after the first chunk finds most still to do)
 [parameters]
 n_agents = [60, 90]
 formation = ["wedge", "line"]
