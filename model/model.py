@@ -181,6 +181,7 @@ class FormationModel(Model):
         self.event_loop = EventLoop(self, FormationModel.step)
         self.frame = Frame(clock, self.heading, self.spacing, self.formation_velocity)
         self.time_to_rest: float | None = None
+        self._arrival_check = -1.0  # when a sequential arrival waiting on moves looks again
         self._last_observed: tuple = ()
 
         self.engine = engine_class(self)
@@ -366,13 +367,21 @@ class FormationModel(Model):
     def _maybe_next_arrival(self) -> None:
         """Sequential mode: once all is quiet, the next free agent comes after the interval."""
         timeline = self.timeline
+        rest = self.rest
         if (
             timeline.waiting
             and not timeline.next_arrival_due
-            and self.rest.messages_quiet()
+            and rest.messages_quiet()
             and not self.failures.healing
-            and not self.rest.moving()
         ):
+            if rest.moving():
+                # Quiet but for timed moves: look again when they end (nothing else would:
+                # no delivery or script event comes; sequential timed runs used to stall here).
+                # The wave engine's episodes end in a delivery batch of their own.
+                if not self.engine.busy and self._arrival_check != rest.motion_end:
+                    self._arrival_check = rest.motion_end
+                    self.schedule_event(self._maybe_next_arrival, at=rest.motion_end)
+                return
             due = self.time + self.arrival_interval
             timeline.insert(ScriptEvent(due, arrive=timeline.waiting.popleft()))
             timeline.next_arrival_due = True

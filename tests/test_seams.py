@@ -7,6 +7,7 @@ one definition of rest, the network the explorer swaps in, a deep copy, position
 from __future__ import annotations
 
 import copy
+from itertools import pairwise
 
 import numpy as np
 import pytest
@@ -98,3 +99,18 @@ def test_a_negative_seed_is_a_one_line_error_naming_it(where):
     with pytest.raises(ValueError, match=r"^rng -1: expected a non-negative integer seed") as info:
         check_value("rng", -1) if where == "table" else FormationModel(rng=-1)
     assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("formation", ["wedge", "line", "column"])
+def test_sequential_arrivals_with_timed_moves_come_once_the_moves_end(formation):
+    # (the next arrival waited for a delivery or a script event that never came: the run
+    # stalled with "scripted events still to come"; found by the baselines work)
+    model = FormationModel(
+        n_agents=8, formation=formation, sequential=True, timed_moves=True,
+        formation_velocity=1.0, arrival_interval=1.0, rng=0,
+    )  # fmt: skip
+    snap = model.run_to_rest()
+    assert snap["at_rest"] and len(snap["agents"]) == 8
+    assert invariants.violations(snap) == []
+    arrivals = sorted(j["arrival_time"] for j in snap["joins"])
+    assert all(b > a for a, b in pairwise(arrivals))
