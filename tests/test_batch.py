@@ -198,6 +198,9 @@ def start_slow_sweep(tmp_path: Path, out: Path, workers: str, **popen) -> subpro
             "--no-progress",
         ],
         cwd=ROOT,
+        # A shell that runs the tests as a background job ignores SIGINT, and a child that
+        # starts with it ignored never raises KeyboardInterrupt: give the sweep the default.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         **popen,
     )
     deadline = time.monotonic() + 300
