@@ -46,20 +46,26 @@ class Ledger:
 
     def record_join(self, agent: FormationAgent, answer: Message) -> None:
         """A newcomer has taken its place (rows f, g, h)."""
+        side = "left" if answer.signal is Signal.ANSWER_D else "right"
+        self.record_place(agent, side, MET_ROLE[answer.signal])
+
+    def record_place(self, agent: FormationAgent, side: str, met_role: str, **extra: Any) -> None:
+        """A newcomer has taken its place on a side, having met a member of this role."""
         self.joins[agent.join_index] = {
             "time": self._clock(),
             "arrival_time": agent.arrival_time,
             "size_before": len(self.members),
-            "met_role": MET_ROLE[answer.signal],
-            "side": "left" if answer.signal is Signal.ANSWER_D else "right",
+            "met_role": met_role,
+            "side": side,
             "met_side": agent.met[0],
             "met_index": agent.met[1],
             "balanced": False,
+            **extra,
         }
         for listener in self.on_join:
             listener(agent)
         self.members.append(agent)
-        if answer.signal is Signal.ANSWER_D:
+        if side == "left":
             self.joins_left += 1
         else:
             self.joins_right += 1

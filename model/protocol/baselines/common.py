@@ -192,23 +192,5 @@ class BaselineController:
 
     def record_join(self, agent: FormationAgent, side: str, **extra: Any) -> None:
         """A newcomer has taken its place: the Ledger's join record (as rows f, g, h write it)."""
-        ledger = self.ledger
         meta = self.meta.pop(agent, {})
-        ledger.joins[agent.join_index] = {
-            "time": agent.model.time,
-            "arrival_time": agent.arrival_time,
-            "size_before": len(ledger.members),
-            "met_role": meta.get("met_role", "leader"),
-            "side": side,
-            "met_side": agent.met[0],
-            "met_index": agent.met[1],
-            "balanced": False,
-            **extra,
-        }
-        for listener in ledger.on_join:
-            listener(agent)
-        ledger.members.append(agent)
-        if side == LEFT:
-            ledger.joins_left += 1
-        else:
-            ledger.joins_right += 1
+        self.ledger.record_place(agent, side, meta.get("met_role", "leader"), **extra)
