@@ -13,7 +13,7 @@ import numpy as np
 from mesa import DataCollector, Model
 
 from model.engine.clock import CLOCK_LIMIT, check_clock
-from model.engine.engines import check_engine
+from model.engine.engines import check_compiled_covers, check_engine
 from model.engine.eventloop import EventLoop
 from model.engine.mesa_compat import time_of
 from model.engine.messages import MessageEngine
@@ -133,6 +133,11 @@ class FormationModel(Model):
                 "engine 'waves' with message loss, failures or leaves: the wave engine "
                 "applies loss-free joins only; use engine 'messages'"
             )
+        if p.engine == "compiled":
+            check_compiled_covers(
+                p.protocol, loss, p.failures, p.leaves, len(departures),
+                any(e.switch is not None for e in script),
+            )  # fmt: skip
         if p.mode == "spatial":
             script = [e for e in script if e.arrive is None]
         if script and script[-1].t > CLOCK_LIMIT / 4:
@@ -150,6 +155,7 @@ class FormationModel(Model):
         self.timeline = Timeline(script, waiting, self.formation)
         self.spacing = float(p.spacing)
         self.latency = float(p.latency)
+        self.latency_model = p.latency_model
         self.formation_velocity = float(p.formation_velocity)
         self.timed_moves = bool(p.timed_moves)
         self.n_arrivals = n_free
@@ -400,6 +406,7 @@ class FormationModel(Model):
 
     def member_departs(self, agent: FormationAgent) -> None:
         """Graceful leave of this member now, or at the next rest if the formation is busy."""
+        self.engine.check_idle("member_departs")
         if agent not in self.members:
             who = getattr(agent, "unique_id", agent)
             raise ValueError(f"member_departs(agent {who!r}): expected a member of the formation")

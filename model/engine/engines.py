@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+from model.engine.compiled import CompiledEngine, refuse
 from model.engine.messages import MessageEngine
 from model.engine.waves import WaveEngine
 
-ENGINES: dict[str, type[MessageEngine]] = {"messages": MessageEngine, "waves": WaveEngine}
+ENGINES: dict[str, type[MessageEngine]] = {
+    "messages": MessageEngine,
+    "waves": WaveEngine,
+    "compiled": CompiledEngine,
+}
 
 
 def check_engine(
@@ -31,4 +36,30 @@ def check_engine(
                     f"engine 'waves' with {what}: the wave engine needs scripted arrivals, "
                     "constant latency, instant moves and no message trace; use engine 'messages'"
                 )
+    if engine == "compiled":
+        bad = [
+            (timed_moves, "timed_moves=True"),
+            (trace, "trace=True"),
+            (mode != "scripted", f"mode {mode!r}"),
+        ]
+        for is_bad, what in bad:
+            if is_bad:
+                raise refuse(what)
     return ENGINES[str(engine)]
+
+
+def check_compiled_covers(
+    protocol: str, loss: float, failures: int, leaves: int, departures: int, switches: bool
+) -> None:
+    """A one-line ValueError for a keyword of a compiled-engine run that its kernel lacks."""
+    bad = [
+        (protocol != "thesis", f"protocol {protocol!r}"),
+        (switches, "switch orders"),
+        (loss > 0, f"loss {loss!r}"),
+        (failures > 0, f"failures {failures!r}"),
+        (leaves > 0, f"leaves {leaves!r}"),
+        (departures > 0, "fail or leave events"),
+    ]
+    for is_bad, what in bad:
+        if is_bad:
+            raise refuse(what)

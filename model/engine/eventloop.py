@@ -193,7 +193,30 @@ class EventLoop:
                 else:
                     set_time(at)
             if kind == 2:
-                network.deliver_due()
+                if skippable and getattr(network, "run_ahead", False):
+                    # The compiled engine takes every delivery instant before the next thing
+                    # this loop must run itself: Mesa's next event, or the stop it would reach
+                    # (the first time unit at or past the horizon); it counts the ticks between.
+                    stop = until
+                    if horizon is not None:
+                        target = horizon()
+                        if until < target:
+                            stop = first_at_or_after(until, target)[1]
+                    head_after = head is not None and head.priority > DEFAULT
+                    tick, ticks, run = network.deliver_ahead(
+                        now, stop, head_time, head_after, self._tick_time
+                    )
+                    now = model.time
+                    if horizon is not None and until < now:  # (the loop's step it reached)
+                        until = first_at_or_after(until, now)[1]
+                    if ticks:
+                        model.steps += ticks
+                        counted[0] += ticks
+                        self.ticks_run += run
+                        self._tick_time = tick
+                        self._tick_id = next(EVENT_IDS)
+                else:
+                    network.deliver_due()
                 clean = False
             elif kind == 1:  # Mesa's _do_step, and the generator scheduling the next tick
                 model.steps += 1

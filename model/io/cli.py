@@ -41,6 +41,13 @@ def build_parser() -> OneLineParser:
     rules.add_argument(
         "--source", metavar="LABEL", help="print the firing code generated for the rows of a label"
     )
+    rules.add_argument(
+        "--engine",
+        choices=("messages", "compiled"),
+        default="messages",
+        help="with --source: the Python firing (messages) or the kernel code (compiled); "
+        "compiled alone prints the whole generated kernel module",
+    )
 
     demo = sub.add_parser("demo", help="the thesis's 11-agent wedge, switched to a line and back")
     demo.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
@@ -244,7 +251,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "rules":
             from model.io.ruledoc import markdown_table, with_table
 
-            if args.source is not None:
+            if args.engine == "compiled":
+                from model.engine.compiled.generate import kernel_module_source, row_kernel_source
+
+                label = args.source
+                print(kernel_module_source() if label is None else row_kernel_source(label))
+            elif args.source is not None:
                 from model.protocol.compiled import source_of_label
 
                 print(source_of_label(args.source))

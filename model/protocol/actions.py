@@ -19,6 +19,11 @@ if TYPE_CHECKING:
 
 LEFT, RIGHT = "left", "right"
 
+#: The compiled engine's form of each action it covers, written next to its Python form: numba
+#: statements over the arrays of ``model.engine.compiled.layout`` (agent ``a``, received message
+#: ``m``, outgoing payload ``P[OUT]``; the vocabulary is in ``model/engine/compiled/generate.py``).
+KERNEL_FORMS: dict[str, str] = {}
+
 
 class Context:
     """What one firing of a row works on."""
@@ -68,9 +73,15 @@ def act_f(ctx: Context) -> None:
         ctx.agent.move_by(0.0, 1.0)
 
 
+KERNEL_FORMS["F"] = "if G[a, F] == FORMATION_WEDGE:\n    move_by(X, a, 0.0, 1.0)"
+
+
 def act_f2(ctx: Context) -> None:
     """F2: go forward two positions."""
     ctx.agent.move_by(0.0, 2.0)
+
+
+KERNEL_FORMS["F2"] = "move_by(X, a, 0.0, 2.0)"
 
 
 def act_fa(ctx: Context) -> None:
@@ -78,9 +89,15 @@ def act_fa(ctx: Context) -> None:
     ctx.agent.move_by(0.0, ctx.out.a)
 
 
+KERNEL_FORMS["FA"] = "move_by(X, a, 0.0, P[OUT, PA])"
+
+
 def act_wa(ctx: Context) -> None:
     """WA: wait while the formation covers A, i.e. fall back A in the formation frame."""
     ctx.agent.move_by(0.0, -ctx.out.a)
+
+
+KERNEL_FORMS["WA"] = "move_by(X, a, 0.0, -P[OUT, PA])"
 
 
 def act_mr(ctx: Context) -> None:
@@ -91,9 +108,20 @@ def act_mr(ctx: Context) -> None:
         ctx.agent.move_by(1.0, 0.0)
 
 
+KERNEL_FORMS["MR"] = (
+    "if G[a, F] == FORMATION_COLUMN:\n"
+    "    move_by(X, a, 0.0, -1.0)\n"
+    "else:\n"
+    "    move_by(X, a, 1.0, 0.0)"
+)
+
+
 def act_ml(ctx: Context) -> None:
     """ML: shift one slot outwards on the left."""
     ctx.agent.move_by(-1.0, 0.0)
+
+
+KERNEL_FORMS["ML"] = "move_by(X, a, -1.0, 0.0)"
 
 
 def act_mrb(ctx: Context) -> None:
@@ -101,15 +129,24 @@ def act_mrb(ctx: Context) -> None:
     ctx.agent.move_by(ctx.out.b, 0.0)
 
 
+KERNEL_FORMS["MRB"] = "move_by(X, a, P[OUT, PB], 0.0)"
+
+
 def act_mlb(ctx: Context) -> None:
     """MLB: move left the distance B."""
     ctx.agent.move_by(-ctx.out.b, 0.0)
+
+
+KERNEL_FORMS["MLB"] = "move_by(X, a, -P[OUT, PB], 0.0)"
 
 
 def act_mcb(ctx: Context) -> None:
     """MCB: move B to the right if C is even, else to the left."""
     sign = 1.0 if ctx.out.c % 2 == 0 else -1.0
     ctx.agent.move_by(sign * ctx.out.b, 0.0)
+
+
+KERNEL_FORMS["MCB"] = "move_by(X, a, (1.0 if int(P[OUT, PC]) % 2 == 0 else -1.0) * P[OUT, PB], 0.0)"
 
 
 def _place(ctx: Context, dx: float) -> None:
@@ -128,9 +165,15 @@ def act_mr_place(ctx: Context) -> None:
     _place(ctx, 1.0)
 
 
+KERNEL_FORMS["MR:place"] = "place(G, X, MP, a, m, 1.0)"
+
+
 def act_ml_place(ctx: Context) -> None:
     """ML (row h): move to the left of the answering member."""
     _place(ctx, -1.0)
+
+
+KERNEL_FORMS["ML:place"] = "place(G, X, MP, a, m, -1.0)"
 
 
 # --- distances and counters carried by the message (Table 3.1) ---------------------------
@@ -148,9 +191,15 @@ def act_a_inc(ctx: Context) -> None:
     ctx.out.a += 1.0
 
 
+KERNEL_FORMS["A++"] = "P[OUT, PA] += 1.0"
+
+
 def act_c_inc(ctx: Context) -> None:
     """C++: increase the counter by one."""
     ctx.out.c += 1
+
+
+KERNEL_FORMS["C++"] = "P[OUT, PC] += 1.0"
 
 
 def act_a_if_even(ctx: Context) -> None:
@@ -159,10 +208,16 @@ def act_a_if_even(ctx: Context) -> None:
         ctx.out.a += 1.0
 
 
+KERNEL_FORMS["A+even"] = "if int(P[OUT, PC]) % 2 == 0:\n    P[OUT, PA] += 1.0"
+
+
 def act_b_if_odd(ctx: Context) -> None:
     """B+: increase B by d when the (grown) counter is odd."""
     if ctx.out.c % 2 != 0:
         ctx.out.b += 1.0
+
+
+KERNEL_FORMS["B+odd"] = "if int(P[OUT, PC]) % 2 != 0:\n    P[OUT, PB] += 1.0"
 
 
 def act_b_from_index(ctx: Context) -> None:
@@ -176,14 +231,30 @@ def act_b_from_index(ctx: Context) -> None:
         out.b = float(out.i_right)
 
 
+KERNEL_FORMS["B:=i"] = (
+    "if G[a, A] == ALIGNMENT_LEFT:\n"
+    "    P[OUT, PIL] += 1.0\n"
+    "    P[OUT, PB] = P[OUT, PIL]\n"
+    "else:\n"
+    "    P[OUT, PIR] += 1.0\n"
+    "    P[OUT, PB] = P[OUT, PIR]"
+)
+
+
 def act_a_from_counter(ctx: Context) -> None:
     """A := C, the wait that brings a line member to column position C."""
     ctx.out.a = float(ctx.out.c)
 
 
+KERNEL_FORMS["A:=C"] = "P[OUT, PA] = P[OUT, PC]"
+
+
 def act_a_from_counter_minus_b(ctx: Context) -> None:
     """A := C - B, the wait that brings a wedge member to column position C."""
     ctx.out.a = float(ctx.out.c) - ctx.out.b
+
+
+KERNEL_FORMS["A:=C-B"] = "P[OUT, PA] = P[OUT, PC] - P[OUT, PB]"
 
 
 # --- addresses (Table 3.1) ----------------------------------------------------------------
@@ -192,9 +263,15 @@ def act_lnsa(ctx: Context) -> None:
     ctx.agent.left_n = ctx.msg.sender
 
 
+KERNEL_FORMS["LNSA"] = "G[a, LN] = snd"
+
+
 def act_rnsa(ctx: Context) -> None:
     """RNSA: store the sender's address as right neighbour."""
     ctx.agent.right_n = ctx.msg.sender
+
+
+KERNEL_FORMS["RNSA"] = "G[a, RT] = snd"
 
 
 def act_lnln(ctx: Context) -> None:
@@ -202,15 +279,24 @@ def act_lnln(ctx: Context) -> None:
     ctx.agent.left_n = ctx.msg.payload.ln
 
 
+KERNEL_FORMS["LNLN"] = "G[a, LN] = int(MP[m, PLN])"
+
+
 def act_rnrn(ctx: Context) -> None:
     """RNRN: store the received right-neighbour address as right neighbour."""
     ctx.agent.right_n = ctx.msg.payload.rn
+
+
+KERNEL_FORMS["RNRN"] = "G[a, RT] = int(MP[m, PRN])"
 
 
 # --- negotiation (added concurrency control, docs/protocol.md) ---------------------------
 def act_broadcast(ctx: Context) -> None:
     """B: the discovery signal; here addressed to the member that was met."""
     ctx.targets["met"] = ctx.msg.sender
+
+
+KERNEL_FORMS["B"] = "t_met = snd"
 
 
 def act_answer_info(ctx: Context) -> None:
@@ -221,9 +307,22 @@ def act_answer_info(ctx: Context) -> None:
     out.ln, out.rn = agent.left_n, agent.right_n
 
 
+KERNEL_FORMS["ANSWER_INFO"] = (
+    "P[OUT, PHASOFF] = 1.0\n"
+    "P[OUT, POX] = X[a, 0]\n"
+    "P[OUT, POY] = X[a, 1]\n"
+    "P[OUT, PFORM] = G[a, F]\n"
+    "P[OUT, PLN] = G[a, LN]\n"
+    "P[OUT, PRN] = G[a, RT]"
+)
+
+
 def act_commit_sender(ctx: Context) -> None:
     """Commit the link: the requester becomes the neighbour on the join side."""
     ctx.agent.set_neighbour(ctx.agent.join_side, ctx.msg.sender)
+
+
+KERNEL_FORMS["COMMIT:sender"] = "set_neighbour(G, a, join_side(G, a), snd)"
 
 
 def act_commit_newcomer(ctx: Context) -> None:
@@ -235,10 +334,18 @@ def act_commit_newcomer(ctx: Context) -> None:
     ctx.targets["newcomer"] = newcomer
 
 
+KERNEL_FORMS["COMMIT:newcomer"] = (
+    "t_newcomer = G[a, BUSY]\nG[a, BUSY] = -1\nset_neighbour(G, a, join_side(G, a), t_newcomer)"
+)
+
+
 def act_busy(ctx: Context) -> None:
     """Start a split: remember the newcomer and tell the outer neighbour who it is."""
     ctx.agent.busy_with = ctx.msg.sender
     ctx.out.address = ctx.msg.sender
+
+
+KERNEL_FORMS["BUSY"] = "G[a, BUSY] = snd\nP[OUT, PADDR] = snd"
 
 
 def act_adopt(ctx: Context) -> None:
@@ -248,14 +355,34 @@ def act_adopt(ctx: Context) -> None:
     agent.set_neighbour(inward, ctx.msg.payload.address)
 
 
+KERNEL_FORMS["ADOPT"] = "set_neighbour(G, a, side_of(G, a, snd), int(MP[m, PADDR]))"
+
+
 def act_joined(ctx: Context) -> None:
     """Record the join in the ledger."""
     ctx.ledger.record_join(ctx.agent, ctx.msg)
 
 
+KERNEL_FORMS["JOINED"] = (
+    "if sig == SIGNAL_ANSWER_B:\n"
+    "    role = MET_LEADER\n"
+    "elif sig == SIGNAL_ANSWER_C:\n"
+    "    role = MET_RIGHT\n"
+    "else:\n"
+    "    role = MET_LEFT\n"
+    "side = SIDE_LEFT if sig == SIGNAL_ANSWER_D else SIDE_RIGHT\n"
+    "log_event(LOG, LOGT, C, LOG_JOIN, a, C[NMEMBERS], role, side, now)\n"
+    "C[NMEMBERS] += 1\n"
+    "C[JL + side] += 1"
+)
+
+
 def act_first(ctx: Context) -> None:
     """Mark the newcomer's own waves: their first receiver is the member it met."""
     ctx.out.first = True
+
+
+KERNEL_FORMS["FIRST"] = "P[OUT, PFIRST] = 1.0"
 
 
 def act_defer(ctx: Context) -> None:
@@ -282,11 +409,33 @@ def act_count(ctx: Context) -> None:
         agent.last_counted_join = msg.cause[1]
 
 
+KERNEL_FORMS["COUNT"] = (
+    "if sig == SIGNAL_COUNT:\n"
+    "    side = int(MP[m, PSIDE])\n"
+    "else:\n"
+    "    side = SIDE_RIGHT if sig == SIGNAL_L_FORWARD else SIDE_LEFT\n"
+    "    P[OUT, PCOUNTED] = 1.0\n"
+    "if G[a, F] == FORMATION_COLUMN:\n"
+    "    set_counts(G, a, 0 if G[a, B] == BALANCE_SEMI_BALANCED else 1)\n"
+    "else:\n"
+    "    set_counts(G, a, G[a, LC] - G[a, RC] + (1 if side == SIDE_LEFT else -1))\n"
+    "if ck == CAUSE_JOIN:\n"
+    "    G[a, LCJ] = cn"
+)
+
+
 def act_jumped(ctx: Context) -> None:
     """Name the side of the uncounted join for the COUNT sent inwards."""
     side = RIGHT if ctx.msg.signal is Signal.L_FORWARD else LEFT
     ctx.payload_for["inward"] = Payload(side=side)
     ctx.out.counted = True
+
+
+KERNEL_FORMS["JUMPED"] = (
+    "fresh(P, PFS, PDEF, o_inward)\n"
+    "P[o_inward, PSIDE] = SIDE_RIGHT if sig == SIGNAL_L_FORWARD else SIDE_LEFT\n"
+    "P[OUT, PCOUNTED] = 1.0"
+)
 
 
 def act_handover(ctx: Context) -> None:
@@ -298,12 +447,31 @@ def act_handover(ctx: Context) -> None:
     set_counts(agent, 0)
 
 
+KERNEL_FORMS["HANDOVER"] = (
+    "diff = G[a, LC] - G[a, RC]\n"
+    "P[OUT, :] = PDEF\n"
+    "P[OUT, PIMB] = diff - 2 if diff > 0 else diff + 2\n"
+    "log_event(LOG, LOGT, C, LOG_BALANCE, G[a, LCJ], 0, 0, 0, now)\n"
+    "G[a, LCJ] = -1\n"
+    "C[BAL] += 1\n"
+    "C[REASSIGN] += 1\n"
+    "ck = CAUSE_BALANCE\n"
+    "cn = C[BAL] - 1\n"
+    "set_counts(G, a, 0)"
+)
+
+
 def act_take_lead(ctx: Context) -> None:
     """Become the leader with the counts handed over (u, w)."""
     agent = ctx.agent
     set_counts(agent, ctx.msg.payload.imbalance)
     ctx.ledger.note_new_leader(agent)
     ctx.payload_for["both"] = Payload()
+
+
+KERNEL_FORMS["TAKE_LEAD"] = (
+    "set_counts(G, a, int(MP[m, PIMB]))\nC[LEADER] = a\nfresh(P, PFS, PDEF, o_both)"
+)
 
 
 # --- switching ----------------------------------------------------------------------------
@@ -331,6 +499,17 @@ def act_cross(ctx: Context) -> None:
             agent.awaiting[side] += 1
             ctx.targets["rehold"] = neighbour
             ctx.payload_for["rehold"] = Payload()
+
+
+KERNEL_FORMS["CROSS"] = (
+    "if G[a, SWITCHING] != 0:\n"
+    "    side = SIDE_LEFT if sig == SIGNAL_L_FORWARD else SIDE_RIGHT\n"
+    "    nb = neighbour(G, a, side)\n"
+    "    if nb >= 0:\n"
+    "        G[a, AWL + side] += 1\n"
+    "        t_rehold = nb\n"
+    "        fresh(P, PFS, PDEF, o_rehold)"
+)
 
 
 def act_switch_cause(ctx: Context) -> None:
@@ -629,4 +808,30 @@ PREDICATES: dict[str, Predicate] = {
     "gone_inward": lambda agent, msg: agent.side_of(msg.sender) == agent.inward_side,
     "gone_had_right": lambda agent, msg: msg.payload.rn is not None,
     "from_leader": lambda agent, msg: msg.payload.c == 0,
+}
+
+#: The compiled engine's form of each guard predicate: one expression (see KERNEL_FORMS).
+KERNEL_PREDICATES: dict[str, str] = {
+    "ready": "(G[a, SF] == STATUS_IN_FORMATION and G[a, BUSY] < 0 and G[a, PEND] < 0)",
+    "busy": "G[a, BUSY] >= 0",
+    "pending": "G[a, PEND] >= 0",
+    "held": "G[a, HELD] != 0",
+    "switching": "G[a, SWITCHING] != 0",
+    "awaiting": "(G[a, AWL] > 0 or G[a, AWR] > 0)",
+    "has_order": "G[a, NORD] > 0",
+    "has_join_nb": "neighbour(G, a, join_side(G, a)) >= 0",
+    "has_outward": "neighbour(G, a, outward_side(G, a)) >= 0",
+    "from_join_nb": "(snd >= 0 and snd == neighbour(G, a, join_side(G, a)))",
+    "sender_is_left": "snd == G[a, LN]",
+    "sender_is_right": "snd == G[a, RT]",
+    "counted": "MP[m, PCOUNTED] != 0.0",
+    "first": "MP[m, PFIRST] != 0.0",
+    "target_wedge": "G[a, TARGET] == FORMATION_WEDGE",
+    "target_line": "G[a, TARGET] == FORMATION_LINE",
+    "target_column": "G[a, TARGET] == FORMATION_COLUMN",
+    "gone_is_neighbour": "side_of(G, a, snd) != NOSIDE",
+    "gone_outward": "side_of(G, a, snd) == outward_side(G, a)",
+    "gone_inward": "side_of(G, a, snd) == inward_side(G, a)",
+    "gone_had_right": "MP[m, PRN] >= 0.0",
+    "from_leader": "MP[m, PC] == 0.0",
 }

@@ -49,10 +49,13 @@ class Ledger:
         side = "left" if answer.signal is Signal.ANSWER_D else "right"
         self.record_place(agent, side, MET_ROLE[answer.signal])
 
-    def record_place(self, agent: FormationAgent, side: str, met_role: str, **extra: Any) -> None:
-        """A newcomer has taken its place on a side, having met a member of this role."""
+    def record_place(
+        self, agent: FormationAgent, side: str, met_role: str, at: float | None = None, **extra: Any
+    ) -> None:
+        """A newcomer has taken its place on a side, having met a member of this role (at a time:
+        the compiled engine records its joins after the kernel call that made them)."""
         self.joins[agent.join_index] = {
-            "time": self._clock(),
+            "time": self._clock() if at is None else at,
             "arrival_time": agent.arrival_time,
             "size_before": len(self.members),
             "met_role": met_role,

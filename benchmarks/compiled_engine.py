@@ -1,0 +1,184 @@
+"""The compiled engine (issue 18): cost per message against a bare heapq loop, large runs,
+the first-run compile cost, and peak memory, each measured here.
+
+- the one-sided wedge at n = 1,000, whole run: ns per message of engine "compiled", of
+  engine "messages" back to back, and of a bare heapq no-op event (each scheduling the next)
+  for the same number of events, all in this process;
+- n = 10,000 concurrent arrivals (arrival_interval 1.0, random), every message delivered;
+- the first run in a fresh checkout (numba compiles the generated kernel, in a child process
+  with an empty numba cache) against a run with the cache filled;
+- peak memory (RSS) at n = 10,000, each in a fresh process, with the interpreter and imports
+  alone (numba loaded, nothing run) as the runtime's own share.
+
+Run: .venv/bin/python -m benchmarks compiled_engine   (or benchmarks/compiled_engine.py [--quick])
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from benchmarks.message_rate import bare_heapq
+from model import FormationModel
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def one_sided_wedge(n: int, engine: str) -> FormationModel:
+    """Joins one at a time, every newcomer at the right end: the most messages per join."""
+    return FormationModel(
+        n_agents=n, formation="wedge", arrival="right_end", arrival_interval=1.0,
+        sequential=True, rng=0, engine=engine,
+    )  # fmt: skip
+
+
+def concurrent(n: int, engine: str) -> FormationModel:
+    """Arrivals every time unit at random members, overlapping joins."""
+    return FormationModel(
+        n_agents=n, formation="wedge", arrival="random", arrival_interval=1.0, rng=0,
+        engine=engine,
+    )  # fmt: skip
+
+
+def timed_run(model: FormationModel) -> float:
+    """Seconds to run to rest."""
+    t0 = time.perf_counter()
+    model.run_to_rest()
+    return time.perf_counter() - t0
+
+
+def per_message(n: int, with_messages: bool) -> None:
+    """The one-sided wedge, whole run, against the bare heapq loop for as many events."""
+    timed_run(one_sided_wedge(50, "compiled"))  # (loads the cached kernel: not timed)
+    rows = []
+    engines = ("compiled", "messages") if with_messages else ("compiled",)
+    for engine in engines:
+        model = one_sided_wedge(n, engine)
+        seconds = timed_run(model)
+        messages = model.network.total
+        bare = bare_heapq(messages)  # right after, in the same process
+        rows.append((engine, messages, seconds, bare))
+    for engine, messages, seconds, bare in rows:
+        print(
+            f"one-sided wedge n={n:,} engine {engine:9} {messages:>9,} msgs {seconds:7.3f} s "
+            f"{seconds / messages * 1e9:7.1f} ns/msg | heapq no-op event "
+            f"{bare / messages * 1e9:6.1f} ns | ratio {seconds / bare:5.2f}"
+        )
+    if with_messages:
+        print(f"  compiled against messages, back to back: {rows[1][2] / rows[0][2]:.1f}x faster")
+
+
+def kernel_share(n: int) -> None:
+    """Where the compiled run's time goes: the kernel calls against the Python around them."""
+    model = one_sided_wedge(n, "compiled")
+    kernel = model.engine.kernel
+    spent = [0.0]
+
+    def timed(*args: object) -> int:
+        t0 = time.perf_counter()
+        status = kernel(*args)
+        spent[0] += time.perf_counter() - t0
+        return status
+
+    model.engine.kernel = timed
+    seconds = timed_run(model)
+    messages, calls = model.network.total, model.network.calls
+    print(
+        f"  of which kernel calls {spent[0]:.3f} s ({spent[0] / messages * 1e9:.1f} ns/msg, "
+        f"{calls:,} calls), Python around them {seconds - spent[0]:.3f} s "
+        f"({(seconds - spent[0]) / (n - 1) * 1e6:.0f} us per arrival)"
+    )
+
+
+CHILD = """
+import json, resource, sys, time
+sys.path.insert(0, {root!r})
+t0 = time.perf_counter()
+from benchmarks.compiled_engine import concurrent, one_sided_wedge
+from model.engine.compiled.kernel import kernel_module
+kernel_module()
+imported = time.perf_counter() - t0
+kind, n = {kind!r}, {n!r}
+t1 = time.perf_counter()
+model = None
+if kind != "baseline":
+    model = (one_sided_wedge if kind == "one-sided" else concurrent)(n, "compiled")
+    model.run_to_rest()
+print(json.dumps({{
+    "imported": imported,
+    "run": time.perf_counter() - t1,
+    "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    "messages": 0 if model is None else model.network.total,
+}}))
+"""
+
+
+def child(kind: str, n: int, cache_dir: str | None = None) -> dict:
+    """One case in a fresh interpreter (optionally with its own numba cache folder)."""
+    env = dict(os.environ)
+    if cache_dir is not None:
+        env["NUMBA_CACHE_DIR"] = cache_dir
+    out = subprocess.run(
+        [sys.executable, "-c", CHILD.format(root=str(ROOT), kind=kind, n=n)],
+        check=True, capture_output=True, text=True, cwd=ROOT, env=env,
+    )  # fmt: skip
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def first_run() -> None:
+    """The compile a fresh checkout pays once, against a run with numba's cache filled."""
+    with tempfile.TemporaryDirectory() as empty:
+        cold = child("one-sided", 11, empty)
+        warm = child("one-sided", 11, empty)
+    print(
+        f"first run (empty numba cache): {cold['imported'] + cold['run']:.1f} s, of which the "
+        f"kernel's compilation; with the cache filled: {warm['imported'] + warm['run']:.2f} s"
+    )
+
+
+def memory(n: int) -> None:
+    """Peak RSS at n, each in a fresh process, and of the interpreter and imports alone."""
+    base = child("baseline", 0)
+    print(f"peak RSS, imports alone (Mesa, numpy, pandas, scipy, numba): {base['rss_mb']:.0f} MB")
+    for kind in ("one-sided", "concurrent"):
+        if kind == "one-sided" and n > 1_000:
+            continue  # (n = 10,000 one-sided: 5e10 messages, not a memory case)
+        got = child(kind, n)
+        print(
+            f"peak RSS, {kind} n={n:,}, compiled: {got['rss_mb']:.0f} MB "
+            f"({got['rss_mb'] - base['rss_mb']:.0f} MB above the imports; "
+            f"{got['messages']:,} msgs in {got['run']:.1f} s)"
+        )
+
+
+def large(n: int) -> None:
+    """Concurrent arrivals at n, every message delivered."""
+    model = concurrent(n, "compiled")
+    seconds = timed_run(model)
+    messages = model.network.total
+    print(
+        f"concurrent arrivals n={n:,} (interval 1.0, random), engine compiled: "
+        f"{messages:,} msgs in {seconds:.1f} s ({seconds / messages * 1e9:.0f} ns/msg)"
+    )
+
+
+def main() -> None:
+    """Print every figure (``--quick``: small sizes, a smoke check of this module)."""
+    quick = "--quick" in sys.argv[1:]
+    per_message(200 if quick else 1_000, with_messages=True)
+    kernel_share(200 if quick else 1_000)
+    large(500 if quick else 10_000)
+    first_run()
+    memory(500 if quick else 10_000)
+
+
+if __name__ == "__main__":
+    main()

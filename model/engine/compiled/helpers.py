@@ -1,0 +1,162 @@
+"""Small functions the kernel's action forms call, inlined by numba into the one kernel.
+
+Each mirrors a method of ``FormationAgent`` or a function of ``model.protocol.actions`` over
+the arrays of ``layout``. The generated kernel module embeds this file's text after the
+marker below, so a change here changes the generated file and so its numba cache.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+from model.engine.compiled.layout import (
+    ALIGNMENT_LEFT,
+    ALIGNMENT_RIGHT,
+    BALANCE_BALANCED,
+    BALANCE_LEFT_UNBALANCED,
+    BALANCE_RIGHT_UNBALANCED,
+    BALANCE_SEMI_BALANCED,
+    FORMATION_COLUMN,
+    HASOFF,
+    LC,
+    LN,
+    NLOG,
+    NOSIDE,
+    PFORM,
+    POX,
+    POY,
+    RC,
+    ROLE_FOLLOWER,
+    ROLE_LEADER,
+    RT,
+    SF,
+    SIDE_LEFT,
+    SIDE_RIGHT,
+    STATUS_IN_FORMATION,
+    A,
+    B,
+    F,
+    R,
+)
+
+# --- kernel helpers ---
+
+
+@njit(inline="never")
+def neighbour(G, a, side):
+    """LeftN or RightN (-1 for none, or for no side)."""
+    if side == SIDE_LEFT:
+        return G[a, LN]
+    if side == SIDE_RIGHT:
+        return G[a, RT]
+    return -1
+
+
+@njit(inline="never")
+def set_neighbour(G, a, side, x):
+    """Store an address as LeftN, else RightN (as FormationAgent.set_neighbour)."""
+    if side == SIDE_LEFT:
+        G[a, LN] = x
+    else:
+        G[a, RT] = x
+
+
+@njit(inline="never")
+def is_leader(G, a):
+    """In formation with R = leader."""
+    return G[a, SF] == STATUS_IN_FORMATION and G[a, R] == ROLE_LEADER
+
+
+@njit(inline="never")
+def inward_side(G, a):
+    """The side towards the leader (none for the leader)."""
+    if G[a, R] == ROLE_LEADER:
+        return NOSIDE
+    return SIDE_LEFT if G[a, A] == ALIGNMENT_RIGHT else SIDE_RIGHT
+
+
+@njit(inline="never")
+def outward_side(G, a):
+    """The side away from the leader (none for the leader)."""
+    if G[a, R] == ROLE_LEADER:
+        return NOSIDE
+    return SIDE_RIGHT if G[a, A] == ALIGNMENT_RIGHT else SIDE_LEFT
+
+
+@njit(inline="never")
+def join_side(G, a):
+    """Where a newcomer meeting this member goes."""
+    if G[a, R] == ROLE_FOLLOWER and G[a, A] == ALIGNMENT_LEFT:
+        return SIDE_LEFT
+    return SIDE_RIGHT
+
+
+@njit(inline="never")
+def side_of(G, a, x):
+    """Which neighbour slot holds this address, if any."""
+    if x < 0:
+        return NOSIDE
+    if x == G[a, LN]:
+        return SIDE_LEFT
+    if x == G[a, RT]:
+        return SIDE_RIGHT
+    return NOSIDE
+
+
+@njit(inline="never")
+def set_counts(G, a, diff):
+    """The leader's counters and B from a left-minus-right count (actions.set_counts)."""
+    G[a, LC] = max(diff, 0)
+    G[a, RC] = max(-diff, 0)
+    if diff == 0:
+        G[a, B] = BALANCE_BALANCED
+    elif diff == 1 or diff == -1:
+        G[a, B] = BALANCE_SEMI_BALANCED
+    elif diff > 0:
+        G[a, B] = BALANCE_LEFT_UNBALANCED
+    else:
+        G[a, B] = BALANCE_RIGHT_UNBALANCED
+
+
+@njit(inline="never")
+def move_by(X, a, dx, dy):
+    """Move by (dx, dy) in the formation frame (no timed moves in this engine)."""
+    if dx == 0 and dy == 0:
+        return
+    X[a, 0] += dx
+    X[a, 1] += dy
+
+
+@njit(inline="never")
+def place(G, X, MP, a, m, dx):
+    """Take the place beside the answering member, or behind it in a column."""
+    G[a, F] = int(MP[m, PFORM])
+    ox = MP[m, POX]
+    oy = MP[m, POY]
+    if G[a, F] == FORMATION_COLUMN:
+        X[a, 0] = ox
+        X[a, 1] = oy - 1.0
+    else:
+        X[a, 0] = ox + dx
+        X[a, 1] = oy
+    G[a, HASOFF] = 1
+
+
+@njit(inline="never")
+def fresh(P, PFS, PDEF, k):
+    """Row k of the payload scratch becomes a new default Payload, used for its destination."""
+    P[k, :] = PDEF
+    PFS[k] = 1
+
+
+@njit(inline="never")
+def log_event(LOG, LOGT, C, kind, x, size, role, side, now):
+    """One record for the ledger (a join or a balance), in the order they happen."""
+    k = C[NLOG]
+    LOG[k, 0] = kind
+    LOG[k, 1] = x
+    LOG[k, 2] = size
+    LOG[k, 3] = role
+    LOG[k, 4] = side
+    LOGT[k] = now
+    C[NLOG] = k + 1

@@ -1,0 +1,225 @@
+"""The compiled engine's arrays: agents as rows of integers, messages as rows of floats.
+
+``KernelState`` owns every array the kernel reads and writes, grows them before a call needs
+more room (the message arrays also grow inside the kernel) and hands them to the kernel in one
+call. ``CompiledAgent`` is the Mesa agent whose state variables are these rows.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numba import types
+from numba.typed import Dict
+
+from model.engine.compiled.generate import MARGIN
+from model.engine.compiled.layout import (
+    AGENT_FIELDS,
+    CONSTANTS,
+    COUNTERS,
+    NOSIDE,
+    PAYLOAD_FIELDS,
+    SIDE_NAMES,
+    SIDES,
+    TIMES,
+)
+from model.protocol.agents import FormationAgent
+from model.protocol.rules import TABLE
+from model.protocol.state import Alignment, Balance, Formation, NeighbourRole, Role, Signal, Status
+
+if TYPE_CHECKING:
+    from model.model import FormationModel
+
+NG, NMF, NP = CONSTANTS["NG"], CONSTANTS["NMF"], CONSTANTS["NP"]
+ROW_WIDTH = 7  # a data-collection row: members, messages, balances, reassignments, switches, jl, jr
+LOG_WIDTH = CONSTANTS["LOG_WIDTH"]
+G_ = {name: k for k, name in enumerate(AGENT_FIELDS)}
+C_ = {name: k for k, name in enumerate(COUNTERS)}
+T_ = {name: k for k, name in enumerate(TIMES)}
+
+
+def payload_defaults() -> np.ndarray:
+    """A default Payload as a row of floats (no addresses, no side, no formation)."""
+    row = np.zeros(NP)
+    for name in ("PSIDE", "PLN", "PRN", "PADDR", "PFORM"):
+        row[PAYLOAD_FIELDS.index(name)] = -1.0
+    return row
+
+
+def _grown(array: np.ndarray, rows: int, fill: float = 0) -> np.ndarray:
+    """The array with at least ``rows`` rows (doubling), new rows set to ``fill``."""
+    if array.shape[0] >= rows:
+        return array
+    size = max(rows, 2 * array.shape[0])
+    out = np.full((size, *array.shape[1:]), fill, dtype=array.dtype)
+    out[: array.shape[0]] = array
+    return out
+
+
+class KernelState:
+    """Every array the kernel works on, kept across calls."""
+
+    def __init__(self, agents: int, latency: float) -> None:
+        rows = max(agents, 8)
+        self.G = np.full((rows, NG), -1, dtype=np.int64)
+        self.X = np.zeros((rows, 2))
+        self.RECV = np.zeros(rows, dtype=np.int64)
+        self.CJ = np.zeros(rows, dtype=np.int64)
+        self.CB = np.zeros(rows, dtype=np.int64)
+        self.CS = np.zeros(8, dtype=np.int64)
+        self.LOG = np.zeros((2 * rows + 8, LOG_WIDTH), dtype=np.int64)
+        self.LOGT = np.zeros(2 * rows + 8)
+        self.ROWS = np.zeros((2 * rows + 8, ROW_WIDTH), dtype=np.int64)
+        self.ROWT = np.zeros(2 * rows + 8)
+        messages = max(4 * rows + 64, 2 * MARGIN)
+        self.MP = np.zeros((messages, NMF))
+        self.FREE = np.arange(messages - 1, -1, -1, dtype=np.int64)
+        self.HD = np.zeros(messages)
+        self.HS = np.zeros(messages, dtype=np.int64)
+        self.HM = np.zeros(messages, dtype=np.int64)
+        self.C = np.zeros(len(COUNTERS), dtype=np.int64)
+        self.C[C_["NFREE"]] = messages
+        self.C[C_["LEADER"]] = -1
+        self.T = np.zeros(len(TIMES))
+        self.T[T_["LATENCY"]] = latency
+        self.T[T_["FLOOR"]] = latency * 1e-3  # (network.make_latency_sampler's floor)
+        self.SIGC = np.zeros(len(Signal), dtype=np.int64)
+        self.FIRED = np.zeros(len(TABLE), dtype=np.int64)
+        self.PDEF = payload_defaults()
+        self.LINK = Dict.empty(key_type=types.int64, value_type=types.float64)
+        self.agents: list[CompiledAgent] = []
+
+    def new_slot(self, agent: CompiledAgent) -> int:
+        """A row for a new agent (the arrays indexed by agent grow as needed)."""
+        slot = len(self.agents)
+        self.agents.append(agent)
+        self.ensure(slot + 1)
+        return slot
+
+    def ensure(self, agents: int) -> None:
+        """Room for this many agents, their joins, and what one call can log."""
+        self.G = _grown(self.G, agents, -1)
+        self.X = _grown(self.X, agents)
+        self.RECV = _grown(self.RECV, agents)
+        self.CJ = _grown(self.CJ, agents)
+        self.CB = _grown(self.CB, agents)
+        self.LOG = _grown(self.LOG, 2 * agents + 8)
+        self.LOGT = _grown(self.LOGT, 2 * agents + 8)
+        self.ROWS = _grown(self.ROWS, 2 * agents + 8)
+        self.ROWT = _grown(self.ROWT, 2 * agents + 8)
+
+    def grow_messages(self, grow: Callable) -> None:
+        """Twice the message rows (the generated ``grow``, which keeps the free list)."""
+        self.MP, self.FREE, self.HD, self.HS, self.HM = grow(
+            self.MP, self.FREE, self.HD, self.HS, self.HM, self.C
+        )
+
+    def agent(self, slot: int) -> CompiledAgent | None:
+        """The agent in a row, or None for -1."""
+        return None if slot < 0 else self.agents[slot]
+
+
+def _enum_column(name: str, enum: tuple) -> property:
+    k = G_[name]
+
+    def get(self: CompiledAgent) -> Any:
+        return enum[self._state.G[self._slot, k]]
+
+    def put(self: CompiledAgent, value: Any) -> None:
+        self._state.G[self._slot, k] = enum.index(value)
+
+    return property(get, put, doc=f"{name}, kept in the engine's arrays.")
+
+
+def _int_column(name: str, kind: type = int) -> property:
+    k = G_[name]
+
+    def get(self: CompiledAgent) -> Any:
+        return kind(self._state.G[self._slot, k])
+
+    def put(self: CompiledAgent, value: Any) -> None:
+        self._state.G[self._slot, k] = int(value)
+
+    return property(get, put, doc=f"{name}, kept in the engine's arrays.")
+
+
+def _address_column(name: str) -> property:
+    k = G_[name]
+
+    def get(self: CompiledAgent) -> Any:
+        return self._state.agent(int(self._state.G[self._slot, k]))
+
+    def put(self: CompiledAgent, value: Any) -> None:
+        self._state.G[self._slot, k] = -1 if value is None else value._slot
+
+    return property(get, put, doc=f"{name}, an address kept in the engine's arrays.")
+
+
+class CompiledAgent(FormationAgent):
+    """A FormationAgent whose state variables, addresses and offset are rows of the arrays."""
+
+    F = _enum_column("F", tuple(Formation))
+    R = _enum_column("R", tuple(Role))
+    SF = _enum_column("SF", tuple(Status))
+    A = _enum_column("A", tuple(Alignment))
+    RN = _enum_column("RN", tuple(NeighbourRole))
+    B = _enum_column("B", tuple(Balance))
+    left_n = _address_column("LN")
+    right_n = _address_column("RT")
+    busy_with = _address_column("BUSY")
+    left_count = _int_column("LC")
+    right_count = _int_column("RC")
+    last_counted_join = _int_column("LCJ")
+    held = _int_column("HELD", bool)
+    switching = _int_column("SWITCHING", bool)
+
+    def __init__(self, model: FormationModel, world_pos: np.ndarray) -> None:
+        state: KernelState = model.engine.state
+        self._state = state
+        self._slot = state.new_slot(self)
+        state.G[self._slot, G_["DQH"] : G_["DQN"] + 1] = (-1, -1, 0)
+        state.G[self._slot, G_["HASOFF"]] = 0
+        for name in ("AWL", "AWR", "NORD"):
+            state.G[self._slot, G_[name]] = 0
+        super().__init__(model, world_pos)
+
+    @property
+    def pending_side(self) -> str | None:
+        """The side waiting for a LINK (None if none), kept in the engine's arrays."""
+        return SIDE_NAMES.get(int(self._state.G[self._slot, G_["PEND"]]))
+
+    @pending_side.setter
+    def pending_side(self, value: str | None) -> None:
+        self._state.G[self._slot, G_["PEND"]] = SIDES.get(value, NOSIDE)
+
+    @property
+    def offset(self) -> list[float] | None:
+        """The frame offset (x, y) in units of d, a copy of the engine's row; None while free."""
+        if not self._state.G[self._slot, G_["HASOFF"]]:
+            return None
+        x, y = self._state.X[self._slot]
+        return [float(x), float(y)]
+
+    @offset.setter
+    def offset(self, value: list[float] | None) -> None:
+        state, slot = self._state, self._slot
+        state.G[slot, G_["HASOFF"]] = value is not None
+        if value is not None:
+            state.X[slot] = value
+
+    @property
+    def deferred(self) -> list:
+        """The mail this agent keeps, rebuilt from the engine's rows (read only)."""
+        state = self._state
+        out, m = [], int(state.G[self._slot, G_["DQH"]])
+        while m >= 0:
+            out.append(m)
+            m = int(state.MP[m, CONSTANTS["MNEXT"]])
+        return out
+
+    @deferred.setter
+    def deferred(self, value: list) -> None:
+        if value:
+            raise ValueError("engine 'compiled': deferred mail lives in the kernel's arrays")

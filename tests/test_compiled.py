@@ -1,0 +1,183 @@
+"""The compiled engine gives exactly the per-message engine's results (docs/engines.md).
+
+Every message is delivered one by one by the numba kernel generated from the rule table; the
+golden record and random scenarios compare it with ``engine="messages"`` bit for bit, which is
+also the check that each action's kernel form agrees with its Python form.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import pytest
+from helpers import random_events
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from model import ARRIVAL_POLICIES, FORMATIONS, FormationModel, invariants
+from model.engine.compiled.generate import kernel_module_source, missing_forms, row_kernel_source
+from model.protocol.rules import TABLE
+from tests.golden_cases import GOLDEN, cases, record
+
+LATENCIES = ("constant", "uniform", "exponential")
+#: The golden cases the compiled engine covers (the others use switches, traces, timed moves,
+#: spatial mode, failures or loss, which it refuses).
+COVERED = sorted(
+    [f"seq-{f}-{p}" for f in ("wedge", "line", "column") for p in ARRIVAL_POLICIES]
+    + [f"concurrent-{f}" for f in ("wedge-0.0", "line-0.0", "column-0.0", "wedge-0.5", "line-3.0")]
+    + ["velocity-untimed", "by-steps", "big-concurrent", "big-sequential", "fractional-advances"]
+    + ["events-2"]
+)
+
+
+def covered(params: dict[str, Any]) -> bool:
+    """True when the compiled engine takes the case (it refuses the others in one line)."""
+    kwargs = {k: v for k, v in params.items() if k not in ("then", "by_steps", "fractional")}
+    try:
+        FormationModel(engine="compiled", **kwargs)
+    except ValueError as exc:
+        assert "engine 'compiled'" in str(exc) and "\n" not in str(exc)
+        return False
+    return not any(order.startswith("switch") for order in params.get("then", []))
+
+
+def test_the_covered_golden_cases_are_the_ones_listed():
+    assert sorted(name for name, params in cases().items() if covered(params)) == COVERED
+
+
+@pytest.mark.parametrize("name", COVERED)
+def test_compiled_matches_the_golden_record(name):
+    want = json.loads(GOLDEN.read_text())[name]
+    got = record({**cases()[name], "engine": "compiled"})
+    for key in want:
+        assert got[key] == want[key], f"{name}: {key} differs from the golden record"
+
+
+def both(**params: Any) -> tuple[FormationModel, FormationModel]:
+    """The same scenario run to rest by both engines."""
+    runs = []
+    for engine in ("messages", "compiled"):
+        model = FormationModel(engine=engine, **params)
+        model.run_to_rest()
+        runs.append(model)
+    return runs[0], runs[1]
+
+
+def assert_same(messages: FormationModel, compiled: FormationModel) -> None:
+    """Snapshot, tallies, firings, collected data, steps and time agree exactly."""
+    snap_m, snap_c = messages.snapshot(), compiled.snapshot()
+    assert snap_c["metrics"] == snap_m["metrics"]
+    assert snap_c["joins"] == snap_m["joins"]
+    assert snap_c == snap_m
+    assert compiled.network.by_cause == messages.network.by_cause
+    assert compiled.network.by_signal == messages.network.by_signal
+    assert dict(compiled.network.received) == dict(messages.network.received)
+    assert compiled.controller.fired == messages.controller.fired
+    assert compiled.datacollector.model_vars == messages.datacollector.model_vars
+    assert (compiled.steps, compiled.time) == (messages.steps, messages.time)
+    assert compiled.network.last_delivery == messages.network.last_delivery
+    assert compiled.rng.random() == messages.rng.random()  # (the same generator stream)
+    assert invariants.violations(snap_c) == []
+
+
+@st.composite
+def scenarios(draw: st.DrawFn) -> dict[str, Any]:
+    """Bursts, all at once, spread and one at a time; every latency model; n up to 300."""
+    large = draw(st.integers(0, 14)) == 0
+    n = draw(st.integers(250, 300)) if large else draw(st.integers(1, 40))
+    return {
+        "n_agents": n,
+        "formation": draw(st.sampled_from(FORMATIONS)),
+        "arrival": draw(st.sampled_from(ARRIVAL_POLICIES)),
+        "sequential": large or draw(st.integers(0, 2)) == 0,
+        "arrival_interval": draw(st.sampled_from([0.0, 0.3, 0.5, 1.0, 3.0, 7.3, 40.0])),
+        "latency": draw(st.sampled_from([1.0, 0.25, 0.3, 0.7, 2.0])),
+        "latency_model": draw(st.sampled_from(LATENCIES)),
+        "spacing": draw(st.sampled_from([1.0, 0.37])),
+        "rng": draw(st.integers(0, 2**16)),
+    }
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_compiled_matches_messages_on_random_scenarios(params):
+    assert_same(*both(**params))
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10**6), st.sampled_from([1.0, 0.3, 4.0]))
+def test_compiled_matches_messages_on_scripted_bursts(seed, latency):
+    formation, events, latency_model = random_events(seed)
+    events = [e for e in events if "switch" not in e]  # (switches: not covered yet)
+    assert_same(
+        *both(
+            formation=formation, events=events, latency=latency, latency_model=latency_model,
+            rng=seed,
+        )
+    )  # fmt: skip
+
+
+def test_arrivals_after_rest_and_a_larger_burst_match():
+    runs = []
+    for engine in ("messages", "compiled"):
+        model = FormationModel(n_agents=60, arrival_interval=0.0, rng=5, engine=engine)
+        model.run_to_rest()
+        for selector in ("left_end", "random", {"side": "right", "index": 3}):
+            model.arrive_now(selector)
+        model.run_to_rest()
+        runs.append(model)
+    assert_same(*runs)
+
+
+@pytest.mark.parametrize(
+    ("keywords", "named"),
+    [
+        ({"switches": ["line@40"]}, "switch orders"),
+        ({"loss": 0.05}, "loss 0.05"),
+        ({"failures": 1}, "failures 1"),
+        ({"leaves": 1}, "leaves 1"),
+        ({"events": [{"t": 0, "arrive": "leader"}, {"t": 50, "fail": "leader"}]}, "fail or leave"),
+        ({"timed_moves": True, "formation_velocity": 1.0}, "timed_moves=True"),
+        ({"trace": True}, "trace=True"),
+        ({"mode": "spatial", "formation_velocity": 0.1}, "mode 'spatial'"),
+        ({"protocol": "assigned"}, "protocol 'assigned'"),
+    ],
+)
+def test_what_the_kernel_lacks_is_refused_in_one_line(keywords, named):
+    params = {"n_agents": 5, **keywords}
+    if "events" in keywords:
+        params.pop("n_agents")
+    with pytest.raises(ValueError, match="engine 'compiled'") as caught:
+        FormationModel(engine="compiled", **params)
+    message = str(caught.value)
+    assert named in message and "\n" not in message
+
+
+def test_outside_calls_the_kernel_lacks_are_refused():
+    model = FormationModel(n_agents=5, engine="compiled", rng=1)
+    model.run_to_rest()
+    with pytest.raises(ValueError, match="engine 'compiled' with order_switch"):
+        model.order_switch("line")
+    with pytest.raises(ValueError, match="engine 'compiled' with member_departs"):
+        model.member_departs(model.members[1])
+
+
+def test_the_kernel_is_generated_from_every_row_of_the_table():
+    source = kernel_module_source()
+    for index, rule in enumerate(TABLE):
+        assert f"r = {index}  # {rule.label}" in source  # its guard picks it
+        assert f"# row {rule.label}: {rule.source}" in source  # its body is there
+    lacking = {rule.label for rule in TABLE if missing_forms(rule)}
+    switches = {"x11", "x15", "a1", "a2", "a3", "a4", "a5", "a6", "a7", "a8", "a9", "b1", "b2"}
+    switches |= {"b3", "b4", "b5", "b6", "b7", "x12", "x13", "x16", "x17", "x18", "x19"}
+    heals = {"x20", "x22", "x23", "x25", "x26", "x28", "x29", "x30", "x32", "x34", "x35"}
+    assert lacking == switches | heals
+
+
+def test_a_row_prints_what_it_became():
+    text = row_kernel_source("j")
+    assert "# row j (table row" in text and "G[a, R] == ROLE_LEADER" in text
+    assert "# COUNT" in text and "# CROSS" in text
+    with pytest.raises(ValueError, match="rule label 'nope'"):
+        row_kernel_source("nope")
