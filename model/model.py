@@ -262,6 +262,15 @@ class FormationModel(Model):
             rest.network = network
 
     @property
+    def last_observed(self) -> tuple:
+        """What the last data-collection row saw: members, balances, switches, running."""
+        return self._last_observed
+
+    @last_observed.setter
+    def last_observed(self, value: tuple) -> None:
+        self._last_observed = value
+
+    @property
     def waves(self) -> MessageEngine | None:
         """The wave engine, when it runs this model (``engine``'s object otherwise)."""
         return self.engine if self.engine.name == "waves" else None

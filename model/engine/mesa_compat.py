@@ -20,7 +20,7 @@ from mesa.model import _mesa_logger
 from mesa.time.events import Event, Priority
 
 if TYPE_CHECKING:
-    from mesa import Model
+    from mesa import DataCollector, Model
 
 #: Mesa's counter of event creation ids (the tie-breaker of equal time and priority).
 EVENT_IDS = Event._ids
@@ -63,6 +63,14 @@ def drop_canceled(heap: list[Event]) -> Event | None:
 def peek_ahead(model: Model, k: int) -> list[Event]:
     """The next k live events of Mesa's list (IndexError when it is empty)."""
     return model._event_list.peek_ahead(k)
+
+
+def collect_row(collector: DataCollector, time: float, values: dict[str, object]) -> None:
+    """Append one row of model values as ``DataCollector.collect`` would have at ``time``."""
+    if hasattr(collector, "_collection_steps"):
+        collector._collection_steps.append(time)
+    for var in collector.model_vars:
+        collector.model_vars[var].append(values[var])
 
 
 def user_step(model: Model) -> Callable[[], None]:

@@ -67,20 +67,20 @@ class CompiledEngine(MessageEngine):
             grown[: self._known] = self._members[: self._known]
             self._members = grown
         for k in range(self._known, len(members)):
-            self._members[k] = members[k]._slot
+            self._members[k] = members[k].kernel_row
         self._known = len(members)
         return self._known
 
     def walk(self, side: str, steps: int) -> FormationAgent:
         """The member ``steps`` hops from the leader on a side (or the end, if nearer)."""
         n = self._member_rows()
-        slot = self._walk(self.state.G, self.ledger.leader._slot, SIDES[side], steps, n)
+        slot = self._walk(self.state.G, self.ledger.leader.kernel_row, SIDES[side], steps, n)
         return self.state.agents[slot]
 
     def place_of(self, member: FormationAgent) -> tuple[str, int]:
         """A member's side (leader, left, right) and hops to the leader."""
         n = self._member_rows()
-        side, hops = self._chain_place(self.state.G, self._members, n, member._slot)
+        side, hops = self._chain_place(self.state.G, self._members, n, member.kernel_row)
         if side == 2:
             return ("leader", 0)
         if side < 0:
@@ -90,5 +90,7 @@ class CompiledEngine(MessageEngine):
     def join(self, newcomer: FormationAgent, member: FormationAgent) -> bool:
         """Start the newcomer's negotiation in the kernel (row b fires there): always True."""
         cause = ("join", newcomer.join_index)
-        self.model.network.fire_now(newcomer._slot, member._slot, Signal.DISCOVERED, cause)
+        self.model.network.fire_now(
+            newcomer.kernel_row, member.kernel_row, Signal.DISCOVERED, cause
+        )
         return True

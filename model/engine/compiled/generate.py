@@ -276,9 +276,13 @@ def grow(MP, FREE, HD, HS, HM, C):
     HD2 = np.empty(2 * n)
     HS2 = np.empty(2 * n, np.int64)
     HM2 = np.empty(2 * n, np.int64)
-    HD2[:n] = HD
-    HS2[:n] = HS
-    HM2[:n] = HM
+    q = C[QH]
+    for k in range(C[HN]):  # (a ring is unrolled from its head; a heap has its head at 0)
+        j = (q + k) % n
+        HD2[k] = HD[j]
+        HS2[k] = HS[j]
+        HM2[k] = HM[j]
+    C[QH] = 0
     k = C[NFREE]
     FREE2[:k] = FREE[:k]
     for s in range(n, 2 * n):
@@ -330,10 +334,11 @@ def kernel(mode, inject, stop, head_time, head_after, running, G, X, MP, FREE, H
         else:
             if C[HN] == 0:
                 break
-            if C[NFREE] < MARGIN + 16 * G[int(MP[HM[0], MRCV]), DQN]:
+            q = C[QH]  # the queue's head: 0 in a heap, the ring's start in a FIFO
+            if C[NFREE] < MARGIN + 16 * G[int(MP[HM[q], MRCV]), DQN]:
                 status = ERR_ROOM  # (Python grows the message rows and calls again)
                 break
-            t = HD[0]
+            t = HD[q]
             if t > now:  # a new delivery instant: may it come before what Python runs next?
                 if t > stop or t > head_time or (t == head_time and not head_after):
                     break
@@ -374,11 +379,14 @@ def kernel(mode, inject, stop, head_time, head_after, running, G, X, MP, FREE, H
                         T[TICK] = tick
                 now = t
                 T[LAST_DELIVERY] = t
-            # pop the heap's head, ordered by (due, sequence)
-            dm = HM[0]
+            # pop the head, ordered by (due, sequence): with one latency for all, messages are
+            # due in the order sent and a FIFO ring keeps that order; otherwise a binary heap
+            dm = HM[q]
             n = C[HN] - 1
             C[HN] = n
-            if n > 0:
+            if latmodel == 0:
+                C[QH] = q + 1 if q + 1 < HD.shape[0] else 0
+            elif n > 0:
                 kd = HD[n]
                 ks = HS[n]
                 km = HM[n]
@@ -477,7 +485,11 @@ def kernel(mode, inject, stop, head_time, head_after, running, G, X, MP, FREE, H
                     C[SEQ] = seq + 1
                     i = C[HN]
                     C[HN] = i + 1
-                    while i > 0:
+                    if latmodel == 0:
+                        i += C[QH]
+                        if i >= HD.shape[0]:
+                            i -= HD.shape[0]
+                    while latmodel != 0 and i > 0:
                         p = (i - 1) // 2
                         if HD[p] < due or (HD[p] == due and HS[p] < seq):
                             break

@@ -57,7 +57,7 @@ COUNTERS = (
     "SEQ", "TOTAL", "NMEMBERS", "JL", "JR", "BAL", "REASSIGN", "SWITCHES", "LEADER",
     "NLOG", "NROWS", "HN", "NFREE", "STEPS", "TICKS_RUN", "ERR", "ERR_AGENT", "ERR_SIGNAL",
     "ERR_SENDER", "INTERNAL_SENT", "PRUNE_AT", "DELIVERED",
-    "OBS_MEMBERS", "OBS_BAL", "OBS_SWITCHES", "OBS_RUNNING",
+    "OBS_MEMBERS", "OBS_BAL", "OBS_SWITCHES", "OBS_RUNNING", "QH",
 )  # fmt: skip
 #: Float values kept across calls (T, float64).
 TIMES = ("NOW", "LAST_DELIVERY", "TICK", "LATENCY", "FLOOR")

@@ -31,6 +31,7 @@ from model.engine.compiled.layout import (
     SIDE_NAMES,
 )
 from model.engine.compiled.state import C_, T_, KernelState
+from model.engine.mesa_compat import collect_row, time_setter
 from model.engine.network import Network
 from model.protocol.controller import ProtocolError
 from model.protocol.messages import Message, Payload
@@ -116,10 +117,9 @@ class CompiledNetwork(Network):
     def in_flight(self) -> list[tuple[Message, float]]:
         """Every message in flight with its delivery time, rebuilt from the heap (for drawing)."""
         state = self.state
-        return [
-            (self._message(int(state.HM[i])), float(state.HD[i]))
-            for i in range(int(state.C[C_["HN"]]))
-        ]
+        head, size = int(state.C[C_["QH"]]), len(state.HD)
+        slots = [(head + k) % size for k in range(int(state.C[C_["HN"]]))]
+        return [(self._message(int(state.HM[i])), float(state.HD[i])) for i in slots]
 
     def _message(self, slot: int) -> Message:
         """A message row as a Message (addresses and the cause; the payload's numbers)."""
@@ -152,10 +152,15 @@ class CompiledNetwork(Network):
             "sends its messages in the kernel only"
         )
 
+    def head_due(self) -> float:
+        """When the next message is due (inf if none)."""
+        state = self.state
+        return float(state.HD[state.C[C_["QH"]]]) if state.C[C_["HN"]] else math.inf
+
     def _wake_to_head(self) -> None:
         """The delivery event follows the heap's head (Network._wake_at)."""
         state = self.state
-        head = float(state.HD[0]) if state.C[C_["HN"]] else math.inf
+        head = self.head_due()
         if head < self.event_time:
             self._wake_at(head)
 
@@ -197,14 +202,14 @@ class CompiledNetwork(Network):
         self._event = None
         self.event_time = math.inf
         state = self.state
-        if state.C[C_["HN"]] and state.HD[0] <= now:
+        if self.head_due() <= now:
             state.T[T_["LAST_DELIVERY"]] = now
         state.T[T_["TICK"]] = tick
         steps, run = int(state.C[C_["STEPS"]]), int(state.C[C_["TICKS_RUN"]])
         self._call(1, -1, now, stop, head_time, head_after)
         last = float(state.T[T_["NOW"]])
         if last != now:
-            self._model._time = last  # (the loop runs this only when no one observes the clock)
+            time_setter(self._model)(last)  # (the loop runs this only when no one observes it)
         self._wake_to_head()
         self._model.after_batch()
         steps = int(state.C[C_["STEPS"]]) - steps
@@ -236,7 +241,7 @@ class CompiledNetwork(Network):
         }
         for name, value in books.items():
             state.C[C_[name]] = value
-        observed = model._last_observed
+        observed = model.last_observed
         if observed:
             for name, value in zip(("OBS_MEMBERS", "OBS_BAL", "OBS_SWITCHES", "OBS_RUNNING"),
                                    observed, strict=True):  # fmt: skip
@@ -289,12 +294,9 @@ class CompiledNetwork(Network):
             for k in range(rows):
                 values = dict(zip(REPORTED, (int(v) for v in state.ROWS[k]), strict=True))
                 values["time_to_rest"] = model.time_to_rest
-                if hasattr(collector, "_collection_steps"):
-                    collector._collection_steps.append(float(state.ROWT[k]))
-                for var in collector.model_vars:
-                    collector.model_vars[var].append(values[var])
+                collect_row(collector, float(state.ROWT[k]), values)
             last = state.ROWS[rows - 1]
-            model._last_observed = (int(last[0]), int(last[2]), int(last[4]), model.running)
+            model.last_observed = (int(last[0]), int(last[2]), int(last[4]), model.running)
         fired = state.FIRED
         changed = np.flatnonzero(fired != self._fired_seen)
         if len(changed):

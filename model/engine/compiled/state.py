@@ -125,10 +125,10 @@ def _enum_column(name: str, enum: tuple) -> property:
     k = G_[name]
 
     def get(self: CompiledAgent) -> Any:
-        return enum[self._state.G[self._slot, k]]
+        return enum[self._state.G[self.kernel_row, k]]
 
     def put(self: CompiledAgent, value: Any) -> None:
-        self._state.G[self._slot, k] = enum.index(value)
+        self._state.G[self.kernel_row, k] = enum.index(value)
 
     return property(get, put, doc=f"{name}, kept in the engine's arrays.")
 
@@ -137,10 +137,10 @@ def _int_column(name: str, kind: type = int) -> property:
     k = G_[name]
 
     def get(self: CompiledAgent) -> Any:
-        return kind(self._state.G[self._slot, k])
+        return kind(self._state.G[self.kernel_row, k])
 
     def put(self: CompiledAgent, value: Any) -> None:
-        self._state.G[self._slot, k] = int(value)
+        self._state.G[self.kernel_row, k] = int(value)
 
     return property(get, put, doc=f"{name}, kept in the engine's arrays.")
 
@@ -149,10 +149,10 @@ def _address_column(name: str) -> property:
     k = G_[name]
 
     def get(self: CompiledAgent) -> Any:
-        return self._state.agent(int(self._state.G[self._slot, k]))
+        return self._state.agent(int(self._state.G[self.kernel_row, k]))
 
     def put(self: CompiledAgent, value: Any) -> None:
-        self._state.G[self._slot, k] = -1 if value is None else value._slot
+        self._state.G[self.kernel_row, k] = -1 if value is None else value.kernel_row
 
     return property(get, put, doc=f"{name}, an address kept in the engine's arrays.")
 
@@ -178,33 +178,33 @@ class CompiledAgent(FormationAgent):
     def __init__(self, model: FormationModel, world_pos: np.ndarray) -> None:
         state: KernelState = model.engine.state
         self._state = state
-        self._slot = state.new_slot(self)
-        state.G[self._slot, G_["DQH"] : G_["DQN"] + 1] = (-1, -1, 0)
-        state.G[self._slot, G_["HASOFF"]] = 0
+        self.kernel_row = state.new_slot(self)
+        state.G[self.kernel_row, G_["DQH"] : G_["DQN"] + 1] = (-1, -1, 0)
+        state.G[self.kernel_row, G_["HASOFF"]] = 0
         for name in ("AWL", "AWR", "NORD"):
-            state.G[self._slot, G_[name]] = 0
+            state.G[self.kernel_row, G_[name]] = 0
         super().__init__(model, world_pos)
 
     @property
     def pending_side(self) -> str | None:
         """The side waiting for a LINK (None if none), kept in the engine's arrays."""
-        return SIDE_NAMES.get(int(self._state.G[self._slot, G_["PEND"]]))
+        return SIDE_NAMES.get(int(self._state.G[self.kernel_row, G_["PEND"]]))
 
     @pending_side.setter
     def pending_side(self, value: str | None) -> None:
-        self._state.G[self._slot, G_["PEND"]] = SIDES.get(value, NOSIDE)
+        self._state.G[self.kernel_row, G_["PEND"]] = SIDES.get(value, NOSIDE)
 
     @property
     def offset(self) -> list[float] | None:
         """The frame offset (x, y) in units of d, a copy of the engine's row; None while free."""
-        if not self._state.G[self._slot, G_["HASOFF"]]:
+        if not self._state.G[self.kernel_row, G_["HASOFF"]]:
             return None
-        x, y = self._state.X[self._slot]
+        x, y = self._state.X[self.kernel_row]
         return [float(x), float(y)]
 
     @offset.setter
     def offset(self, value: list[float] | None) -> None:
-        state, slot = self._state, self._slot
+        state, slot = self._state, self.kernel_row
         state.G[slot, G_["HASOFF"]] = value is not None
         if value is not None:
             state.X[slot] = value
@@ -213,7 +213,7 @@ class CompiledAgent(FormationAgent):
     def deferred(self) -> list:
         """The mail this agent keeps, rebuilt from the engine's rows (read only)."""
         state = self._state
-        out, m = [], int(state.G[self._slot, G_["DQH"]])
+        out, m = [], int(state.G[self.kernel_row, G_["DQH"]])
         while m >= 0:
             out.append(m)
             m = int(state.MP[m, CONSTANTS["MNEXT"]])
