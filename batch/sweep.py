@@ -57,6 +57,11 @@ LATER_KEYWORDS = (
     *("obstacles", "recovery_timeout", "engine", "protocol"),
 )
 
+#: Values that compute exactly the same run as another and are keyed as it: engine "compiled"
+#: gives the per-message engine's results bit for bit (tests/test_compiled.py, the golden
+#: record), so a sweep that moves to it resumes the results stored before.
+SAME_RUN: dict[str, dict[Any, Any]] = {"engine": {"compiled": "messages"}}
+
 
 @dataclass(frozen=True)
 class RunSpec:
@@ -78,9 +83,12 @@ class RunSpec:
     @property
     def key(self) -> str:
         """A stable hash of the parameters and the seed."""
+        same = {
+            k: SAME_RUN.get(k, {}).get(v, v) if isinstance(v, str) else v for k, v in self.params
+        }
         params = {
             k: v
-            for k, v in self.params
+            for k, v in same.items()
             if not (k in LATER_KEYWORDS and canonical(v) == canonical(DEFAULTS[k]))
         }
         return run_key(params, self.seed)

@@ -4,11 +4,12 @@ the first-run compile cost, and peak memory, each measured here.
 - the one-sided wedge at n = 1,000, whole run: ns per message of engine "compiled", of
   engine "messages" back to back, and of a bare heapq no-op event (each scheduling the next)
   for the same number of events, all in this process;
-- n = 10,000 concurrent arrivals (arrival_interval 1.0, random), every message delivered;
+- n = 10,000 concurrent arrivals (arrival_interval 1.0, random), every message delivered (in
+  a fresh process);
 - the first run in a fresh checkout (numba compiles the generated kernel, in a child process
   with an empty numba cache) against a run with the cache filled;
-- peak memory (RSS) at n = 10,000, each in a fresh process, with the interpreter and imports
-  alone (numba loaded, nothing run) as the runtime's own share.
+- peak memory (RSS) of the n = 10,000 run, in its fresh process, with the interpreter and
+  imports alone (numba and the kernel loaded, nothing run) as the runtime's own share.
 
 Run: .venv/bin/python -m benchmarks compiled_engine   (or benchmarks/compiled_engine.py [--quick])
 """
@@ -144,29 +145,19 @@ def first_run() -> None:
     )
 
 
-def memory(n: int) -> None:
-    """Peak RSS at n, each in a fresh process, and of the interpreter and imports alone."""
+def large_and_memory(n: int) -> None:
+    """Concurrent arrivals at n, every message delivered, in a fresh process: time and peak
+    RSS; and the peak RSS of the interpreter and its imports alone (numba loaded)."""
     base = child("baseline", 0)
-    print(f"peak RSS, imports alone (Mesa, numpy, pandas, scipy, numba): {base['rss_mb']:.0f} MB")
-    for kind in ("one-sided", "concurrent"):
-        if kind == "one-sided" and n > 1_000:
-            continue  # (n = 10,000 one-sided: 5e10 messages, not a memory case)
-        got = child(kind, n)
-        print(
-            f"peak RSS, {kind} n={n:,}, compiled: {got['rss_mb']:.0f} MB "
-            f"({got['rss_mb'] - base['rss_mb']:.0f} MB above the imports; "
-            f"{got['messages']:,} msgs in {got['run']:.1f} s)"
-        )
-
-
-def large(n: int) -> None:
-    """Concurrent arrivals at n, every message delivered."""
-    model = concurrent(n, "compiled")
-    seconds = timed_run(model)
-    messages = model.network.total
+    got = child("concurrent", n)
     print(
         f"concurrent arrivals n={n:,} (interval 1.0, random), engine compiled: "
-        f"{messages:,} msgs in {seconds:.1f} s ({seconds / messages * 1e9:.0f} ns/msg)"
+        f"{got['messages']:,} msgs in {got['run']:.1f} s "
+        f"({got['run'] / got['messages'] * 1e9:.0f} ns/msg, whole run)"
+    )
+    print(
+        f"peak RSS at n={n:,}: {got['rss_mb']:.0f} MB, of which the interpreter and imports "
+        f"(Mesa, numpy, pandas, scipy, numba, the kernel loaded) {base['rss_mb']:.0f} MB"
     )
 
 
@@ -175,9 +166,8 @@ def main() -> None:
     quick = "--quick" in sys.argv[1:]
     per_message(200 if quick else 1_000, with_messages=True)
     kernel_share(200 if quick else 1_000)
-    large(500 if quick else 10_000)
+    large_and_memory(500 if quick else 10_000)
     first_run()
-    memory(500 if quick else 10_000)
 
 
 if __name__ == "__main__":

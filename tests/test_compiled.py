@@ -181,3 +181,22 @@ def test_a_row_prints_what_it_became():
     assert "# COUNT" in text and "# CROSS" in text
     with pytest.raises(ValueError, match="rule label 'nope'"):
         row_kernel_source("nope")
+
+
+def test_the_command_line_prints_what_a_row_became(capsys):
+    from model.io.cli import main
+
+    assert main(["rules", "--source", "m", "--engine", "compiled"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("# row m (table row") and "# COUNT" in out and "SIGNAL_R_FORWARD" in out
+    assert main(["rules", "--source", "zz", "--engine", "compiled"]) == 2
+
+
+def test_a_compiled_run_is_keyed_as_the_same_run_of_the_per_message_engine():
+    from batch.sweep import load_sweep
+
+    runs = list(load_sweep("batch/sweeps/default.toml").runs())
+    assert dict(runs[0].params)["engine"] == "compiled"
+    messages = [type(run)(tuple((k, "messages" if k == "engine" else v) for k, v in run.params),
+                          run.seed, run.max_time, run.time_limit) for run in runs[:5]]  # fmt: skip
+    assert [run.key for run in runs[:5]] == [run.key for run in messages]

@@ -7,6 +7,7 @@ run in a fresh checkout pays the compilation.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import os
 import sys
@@ -42,7 +43,18 @@ def kernel_path() -> Path:
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_text(source)
         os.replace(tmp, path)  # (atomic: parallel workers may write it at once)
+        _drop_stale(path)
     return path
+
+
+def _drop_stale(current: Path) -> None:
+    """Remove the kernels of other table versions and their numba caches (best effort)."""
+    stale = [p for p in current.parent.glob("rules_kernel_*.py") if p != current]
+    caches = current.parent / "__pycache__"
+    for old in stale:
+        for path in [old, *caches.glob(f"{old.stem}.*")]:
+            with contextlib.suppress(OSError):
+                path.unlink()
 
 
 @cache

@@ -159,7 +159,6 @@ class CompiledNetwork(Network):
 
     def _wake_to_head(self) -> None:
         """The delivery event follows the heap's head (Network._wake_at)."""
-        state = self.state
         head = self.head_due()
         if head < self.event_time:
             self._wake_at(head)
