@@ -57,7 +57,12 @@ def missing_forms(rule: Rule) -> list[str]:
 
 
 def guard_expression(rule: Rule) -> str:
-    """The row's guard as one kernel expression (the same test as ``guard_holds``)."""
+    """The row's guard as one kernel expression (the same test as ``guard_holds``).
+
+    A predicate without a kernel form is left out: the row is then chosen whenever the rest of
+    its guard holds, and its body refuses (it has a missing form), so a run that reaches it
+    stops with the row named rather than passing it by.
+    """
     terms = []
     for name, wanted in rule.when.items():
         if isinstance(wanted, frozenset):
@@ -66,7 +71,9 @@ def guard_expression(rule: Rule) -> str:
         else:
             terms.append(f"G[a, {name}] == {_enum_name(wanted)}")
     for cond in rule.conds:
-        form = KERNEL_PREDICATES[cond.lstrip("!")]
+        form = KERNEL_PREDICATES.get(cond.lstrip("!"))
+        if form is None:  # (no kernel form: the row is taken on its state alone, and refuses)
+            continue
         terms.append(f"not ({form})" if cond.startswith("!") else form)
     return " and ".join(terms) or "True"
 
