@@ -134,10 +134,7 @@ class FormationModel(Model):
                 "applies loss-free joins only; use engine 'messages'"
             )
         if p.engine == "compiled":
-            check_compiled_covers(
-                p.protocol, loss, p.failures, p.leaves, len(departures),
-                any(e.switch is not None for e in script),
-            )  # fmt: skip
+            check_compiled_covers(p.protocol, loss, p.failures, p.leaves, len(departures))
         if p.mode == "spatial":
             script = [e for e in script if e.arrive is None]
         if script and script[-1].t > CLOCK_LIMIT / 4:
@@ -453,9 +450,9 @@ class FormationModel(Model):
             return
         leader = self.leader_agent
         if leader.is_leader:
-            leader.orders.extend(orders)
+            given = list(orders)
             orders.clear()
-            self.controller.run_internal(leader)
+            self.engine.give_orders(leader, given, self.controller)
 
     # --- the account the rules keep (model.protocol.ledger), as the model's attributes ----
     @property

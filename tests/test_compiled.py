@@ -21,13 +21,15 @@ from model.protocol.rules import TABLE
 from tests.golden_cases import GOLDEN, cases, record
 
 LATENCIES = ("constant", "uniform", "exponential")
-#: The golden cases the compiled engine covers (the others use switches, traces, timed moves,
-#: spatial mode, failures or loss, which it refuses).
+#: The golden cases the compiled engine covers (the others use traces, timed moves, spatial
+#: mode, failures or loss, which it refuses).
 COVERED = sorted(
     [f"seq-{f}-{p}" for f in ("wedge", "line", "column") for p in ARRIVAL_POLICIES]
     + [f"concurrent-{f}" for f in ("wedge-0.0", "line-0.0", "column-0.0", "wedge-0.5", "line-3.0")]
     + ["velocity-untimed", "by-steps", "big-concurrent", "big-sequential", "fractional-advances"]
-    + ["events-2"]
+    + [f"events-{k}" for k in range(8)]
+    + [f"switches-{k}" for k in range(4)]
+    + ["then-switch-arrive", "then-arrive-switch"]
 )
 
 
@@ -39,7 +41,7 @@ def covered(params: dict[str, Any]) -> bool:
     except ValueError as exc:
         assert "engine 'compiled'" in str(exc) and "\n" not in str(exc)
         return False
-    return not any(order.startswith("switch") for order in params.get("then", []))
+    return True
 
 
 def test_the_covered_golden_cases_are_the_ones_listed():
@@ -83,10 +85,10 @@ def assert_same(messages: FormationModel, compiled: FormationModel) -> None:
 
 @st.composite
 def scenarios(draw: st.DrawFn) -> dict[str, Any]:
-    """Bursts, all at once, spread and one at a time; every latency model; n up to 300."""
+    """Bursts, all at once, spread and one at a time; switches; every latency model; n to 300."""
     large = draw(st.integers(0, 14)) == 0
     n = draw(st.integers(250, 300)) if large else draw(st.integers(1, 40))
-    return {
+    params: dict[str, Any] = {
         "n_agents": n,
         "formation": draw(st.sampled_from(FORMATIONS)),
         "arrival": draw(st.sampled_from(ARRIVAL_POLICIES)),
@@ -97,6 +99,17 @@ def scenarios(draw: st.DrawFn) -> dict[str, Any]:
         "spacing": draw(st.sampled_from([1.0, 0.37])),
         "rng": draw(st.integers(0, 2**16)),
     }
+    if not large and draw(st.integers(0, 2)) == 0:  # switches during joins, and after
+        targets = [f for f in FORMATIONS if f != params["formation"]]
+        first = draw(st.sampled_from(targets))
+        times = sorted(draw(st.lists(st.integers(0, 300), min_size=1, max_size=2)))
+        orders = [f"{first}@{times[0]}"]
+        if len(times) > 1 and times[1] > times[0]:
+            orders.append(
+                f"{draw(st.sampled_from([f for f in FORMATIONS if f != first]))}@{times[1]}"
+            )
+        params["switches"] = orders
+    return params
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -109,7 +122,6 @@ def test_compiled_matches_messages_on_random_scenarios(params):
 @given(st.integers(0, 10**6), st.sampled_from([1.0, 0.3, 4.0]))
 def test_compiled_matches_messages_on_scripted_bursts(seed, latency):
     formation, events, latency_model = random_events(seed)
-    events = [e for e in events if "switch" not in e]  # (switches: not covered yet)
     assert_same(
         *both(
             formation=formation, events=events, latency=latency, latency_model=latency_model,
@@ -133,7 +145,6 @@ def test_arrivals_after_rest_and_a_larger_burst_match():
 @pytest.mark.parametrize(
     ("keywords", "named"),
     [
-        ({"switches": ["line@40"]}, "switch orders"),
         ({"loss": 0.05}, "loss 0.05"),
         ({"failures": 1}, "failures 1"),
         ({"leaves": 1}, "leaves 1"),
@@ -157,8 +168,6 @@ def test_what_the_kernel_lacks_is_refused_in_one_line(keywords, named):
 def test_outside_calls_the_kernel_lacks_are_refused():
     model = FormationModel(n_agents=5, engine="compiled", rng=1)
     model.run_to_rest()
-    with pytest.raises(ValueError, match="engine 'compiled' with order_switch"):
-        model.order_switch("line")
     with pytest.raises(ValueError, match="engine 'compiled' with member_departs"):
         model.member_departs(model.members[1])
 
@@ -169,10 +178,8 @@ def test_the_kernel_is_generated_from_every_row_of_the_table():
         assert f"r = {index}  # {rule.label}" in source  # its guard picks it
         assert f"# row {rule.label}: {rule.source}" in source  # its body is there
     lacking = {rule.label for rule in TABLE if missing_forms(rule)}
-    switches = {"x11", "x15", "a1", "a2", "a3", "a4", "a5", "a6", "a7", "a8", "a9", "b1", "b2"}
-    switches |= {"b3", "b4", "b5", "b6", "b7", "x12", "x13", "x16", "x17", "x18", "x19"}
     heals = {"x20", "x22", "x23", "x25", "x26", "x28", "x29", "x30", "x32", "x34", "x35"}
-    assert lacking == switches | heals
+    assert lacking == heals  # (the heal rows: failures and leaves are refused)
 
 
 def test_a_row_prints_what_it_became():

@@ -49,12 +49,11 @@ def check_engine(
 
 
 def check_compiled_covers(
-    protocol: str, loss: float, failures: int, leaves: int, departures: int, switches: bool
+    protocol: str, loss: float, failures: int, leaves: int, departures: int
 ) -> None:
     """A one-line ValueError for a keyword of a compiled-engine run that its kernel lacks."""
     bad = [
         (protocol != "thesis", f"protocol {protocol!r}"),
-        (switches, "switch orders"),
         (loss > 0, f"loss {loss!r}"),
         (failures > 0, f"failures {failures!r}"),
         (leaves > 0, f"leaves {leaves!r}"),

@@ -18,6 +18,7 @@ from model.protocol.state import Status
 
 if TYPE_CHECKING:
     from model.model import FormationModel
+    from model.protocol.controller import Controller
 
 
 class MessageEngine:
@@ -57,6 +58,11 @@ class MessageEngine:
                 break
             current = nxt
         return current
+
+    def give_orders(self, leader: FormationAgent, orders: list, controller: Controller) -> None:
+        """Hand the switch orders to the leader, which takes them at once if it can."""
+        leader.orders.extend(orders)
+        controller.run_internal(leader)
 
     def join(self, newcomer: FormationAgent, member: FormationAgent) -> bool:
         """Take the newcomer's join in bulk (True), or leave it to the messages (False)."""

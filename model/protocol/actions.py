@@ -183,6 +183,7 @@ def _setter(**values: float) -> Callable[[Context], None]:
             setattr(ctx.out, name, value)
 
     apply.__doc__ = "Initialise " + ", ".join(f"{k} = {v}" for k, v in values.items())
+    apply.values = values  # type: ignore[attr-defined]  # (its kernel form is made from them)
     return apply
 
 
@@ -489,6 +490,23 @@ def act_start_hold(ctx: Context) -> None:
     ctx.out = Payload()
 
 
+KERNEL_FORMS["START_HOLD"] = (
+    "G[a, TARGET] = ORDQ[C[ORDH]]\n"
+    "C[ORDH] += 1\n"
+    "G[a, NORD] -= 1\n"
+    "G[a, SWITCHING] = 1\n"
+    "G[a, HELD] = 1\n"
+    "G[a, AWL] = 1 if G[a, LN] >= 0 else 0\n"
+    "G[a, AWR] = 1 if G[a, RT] >= 0 else 0\n"
+    "C[SWITCH_ORDERS] += 1\n"
+    "ck = CAUSE_SWITCH\n"
+    "cn = C[SWITCH_ORDERS] - 1\n"
+    "G[a, SCK] = cn\n"
+    "for f in range(NP):\n"
+    "    P[OUT, f] = PDEF[f]"
+)
+
+
 def act_cross(ctx: Context) -> None:
     """A join wave passes the holding leader to one side: hold that side again behind it."""
     agent = ctx.agent
@@ -517,14 +535,23 @@ def act_switch_cause(ctx: Context) -> None:
     ctx.cause = ctx.agent.switch_cause
 
 
+KERNEL_FORMS["SWITCH_CAUSE"] = "ck = CAUSE_SWITCH\ncn = G[a, SCK]"
+
+
 def act_hold(ctx: Context) -> None:
     """Hold joins until the switch passes."""
     ctx.agent.held = True
 
 
+KERNEL_FORMS["HOLD"] = "G[a, HELD] = 1"
+
+
 def act_release(ctx: Context) -> None:
     """The switch has passed: answer joins again."""
     ctx.agent.held = False
+
+
+KERNEL_FORMS["RELEASE"] = "G[a, HELD] = 0"
 
 
 def act_held_side(ctx: Context) -> None:
@@ -535,6 +562,13 @@ def act_held_side(ctx: Context) -> None:
         del ctx.agent.awaiting[side]
 
 
+KERNEL_FORMS["HELD_SIDE"] = (
+    "side = side_of(G, a, snd)\n"
+    "if side != NOSIDE:\n"
+    "    G[a, AWL + side] = max(G[a, AWL + side] - 1, 0)"
+)
+
+
 def act_end_switch(ctx: Context) -> None:
     """The leader has sent the switch: stop holding; counts follow the new shape."""
     agent = ctx.agent
@@ -543,6 +577,15 @@ def act_end_switch(ctx: Context) -> None:
     if agent.switch_target is Formation.COLUMN:
         set_counts(agent, (agent.left_count - agent.right_count) % 2)
     ctx.ledger.record_switch_start(agent)
+
+
+KERNEL_FORMS["END_SWITCH"] = (
+    "G[a, SWITCHING] = 0\n"
+    "G[a, HELD] = 0\n"
+    "if G[a, TARGET] == FORMATION_COLUMN:\n"
+    "    set_counts(G, a, (G[a, LC] - G[a, RC]) % 2)\n"
+    "C[SWITCHES] += 1"
+)
 
 
 def act_zip_leader(ctx: Context) -> None:
@@ -559,6 +602,22 @@ def act_zip_leader(ctx: Context) -> None:
     agent.right_n = ctx.targets["next"]
 
 
+KERNEL_FORMS["ZIP:leader"] = (
+    "first_left = G[a, LN]\n"
+    "first_right = G[a, RT]\n"
+    "for f in range(NP):\n"
+    "    P[OUT, f] = PDEF[f]\n"
+    "P[OUT, PC] = 1.0\n"
+    "if first_left >= 0:\n"
+    "    t_next = first_left\n"
+    "    P[OUT, PADDR] = first_right\n"
+    "else:\n"
+    "    t_next = first_right\n"
+    "G[a, LN] = -1\n"
+    "G[a, RT] = t_next"
+)
+
+
 def act_zip(ctx: Context) -> None:
     """Entering a column: link behind the sender, ahead of the next member in the zigzag."""
     agent, out = ctx.agent, ctx.out
@@ -572,6 +631,19 @@ def act_zip(ctx: Context) -> None:
     ctx.targets["next"] = back
 
 
+KERNEL_FORMS["ZIP"] = (
+    "own_next = neighbour(G, a, outward_side(G, a))\n"
+    "succ = int(MP[m, PADDR])\n"
+    "back = succ if succ >= 0 else own_next\n"
+    "G[a, LN] = snd\n"
+    "G[a, RT] = back\n"
+    "G[a, A] = ALIGNMENT_RIGHT\n"
+    "G[a, RN] = NEIGHBOURROLE_LEADER if MP[m, PC] == 1.0 else NEIGHBOURROLE_FOLLOWER\n"
+    "P[OUT, PADDR] = own_next if succ >= 0 else -1\n"
+    "t_next = back"
+)
+
+
 def act_unzip_leader(ctx: Context) -> None:
     """Leaving a column: the first member goes left; the right neighbour comes by LINK."""
     agent = ctx.agent
@@ -582,6 +654,17 @@ def act_unzip_leader(ctx: Context) -> None:
     agent.right_n = None
     agent.pending_side = RIGHT if first is not None else None
     set_counts(agent, 1 if agent.B is Balance.SEMI_BALANCED else 0)
+
+
+KERNEL_FORMS["UNZIP:leader"] = (
+    "first = G[a, RT]\n"
+    "t_next = first\n"
+    "P[OUT, PADDR] = a\n"
+    "G[a, LN] = first\n"
+    "G[a, RT] = -1\n"
+    "G[a, PEND] = SIDE_RIGHT if first >= 0 else NOSIDE\n"
+    "set_counts(G, a, 1 if G[a, B] == BALANCE_SEMI_BALANCED else 0)"
+)
 
 
 def act_unzip(ctx: Context) -> None:
@@ -607,11 +690,33 @@ def act_unzip(ctx: Context) -> None:
     ctx.payload_for["tail"] = Payload(address=None)
 
 
+KERNEL_FORMS["UNZIP"] = (
+    "old_next = G[a, RT]\n"
+    "inward = int(MP[m, PADDR])\n"
+    "hop = int(MP[m, PC])\n"
+    "G[a, A] = ALIGNMENT_LEFT if hop % 2 else ALIGNMENT_RIGHT\n"
+    "G[a, RN] = NEIGHBOURROLE_LEADER if hop <= 2 else NEIGHBOURROLE_FOLLOWER\n"
+    "set_neighbour(G, a, inward_side(G, a), inward)\n"
+    "set_neighbour(G, a, outward_side(G, a), -1)\n"
+    "G[a, PEND] = outward_side(G, a) if old_next >= 0 else NOSIDE\n"
+    "t_next = old_next\n"
+    "P[OUT, PADDR] = snd\n"
+    "t_two_ahead = inward if hop >= 2 else -1\n"
+    "fresh(P, PFS, PDEF, o_two_ahead)\n"
+    "P[o_two_ahead, PADDR] = a\n"
+    "t_tail = snd if old_next < 0 else -1\n"
+    "fresh(P, PFS, PDEF, o_tail)"
+)
+
+
 def act_link(ctx: Context) -> None:
     """Store the new outer neighbour's address sent back by the member behind."""
     agent = ctx.agent
     agent.set_neighbour(agent.pending_side, ctx.msg.payload.address)
     agent.pending_side = None
+
+
+KERNEL_FORMS["LINK"] = "set_neighbour(G, a, G[a, PEND], int(MP[m, PADDR]))\nG[a, PEND] = NOSIDE"
 
 
 # --- failures, graceful leave and heal (docs/protocol.md section 11) -------------------------

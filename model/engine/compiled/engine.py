@@ -17,21 +17,21 @@ from model.engine.compiled.layout import SIDE_NAMES, SIDES
 from model.engine.compiled.network import CompiledNetwork
 from model.engine.compiled.state import CompiledAgent, KernelState
 from model.engine.messages import MessageEngine
-from model.protocol.state import Signal
+from model.protocol.state import Formation, Signal
 
 if TYPE_CHECKING:
     from model.model import FormationModel
     from model.protocol.agents import FormationAgent
 
 #: What the compiled engine does not cover yet, as the refusal names it.
-LACKS = "switches, message loss, failures, leaves, timed moves, traces, spatial mode or baselines"
+LACKS = "message loss, failures, leaves, timed moves, traces, spatial mode or baselines"
 
 
 def refuse(what: str) -> ValueError:
     """The one-line refusal of a keyword the compiled engine does not cover."""
     return ValueError(
-        f"engine 'compiled' with {what}: the compiled engine covers scripted joins, balances "
-        f"and hand-overs only (not {LACKS}); use engine 'messages'"
+        f"engine 'compiled' with {what}: the compiled engine covers scripted joins, balances, "
+        f"hand-overs and switches only (not {LACKS}); use engine 'messages'"
     )
 
 
@@ -55,8 +55,8 @@ class CompiledEngine(MessageEngine):
         model.network = CompiledNetwork(model, self.state, model.latency_model)
 
     def check_idle(self, what: str) -> None:
-        """Refuse an outside call the kernel does not cover (a switch order, a departure)."""
-        if what.startswith(("order_switch", "member_departs")):
+        """Refuse an outside call the kernel does not cover (a departure)."""
+        if what.startswith("member_departs"):
             raise refuse(what)
 
     def _member_rows(self) -> int:
@@ -86,6 +86,12 @@ class CompiledEngine(MessageEngine):
         if side < 0:
             return ("unknown", -1)
         return (SIDE_NAMES[side], int(hops))
+
+    def give_orders(self, leader: FormationAgent, orders: list, controller: object) -> None:
+        """Hand the switch orders to the leader and run its internal rows, in the kernel."""
+        row = leader.kernel_row
+        self.state.give_orders(row, [list(Formation).index(f) for f in orders])
+        self.model.network.run_internal(row)
 
     def join(self, newcomer: FormationAgent, member: FormationAgent) -> bool:
         """Start the newcomer's negotiation in the kernel (row b fires there): always True."""

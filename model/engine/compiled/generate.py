@@ -25,7 +25,7 @@ import textwrap
 
 from model.engine.compiled import helpers
 from model.engine.compiled.layout import CONSTANTS, code_of
-from model.protocol.actions import KERNEL_FORMS, KERNEL_PREDICATES
+from model.protocol.actions import ACTIONS, KERNEL_FORMS, KERNEL_PREDICATES
 from model.protocol.compiled import RECEIVERS
 from model.protocol.rules import TABLE, Rule, rows_for
 from model.protocol.state import Signal
@@ -49,9 +49,23 @@ def _enum_name(value: object) -> str:
     return name
 
 
+#: The payload's fields as the kernel's columns (model.protocol.messages.Payload).
+PAYLOAD_COLUMNS = {"a": "PA", "b": "PB", "c": "PC", "i_left": "PIL", "i_right": "PIR"}
+
+
+def kernel_form(action: str) -> str | None:
+    """The action's kernel form: written next to it, or made from a setter's values."""
+    if action in KERNEL_FORMS:
+        return KERNEL_FORMS[action]
+    values = getattr(ACTIONS.get(action), "values", None)
+    if values is None or not set(values) <= set(PAYLOAD_COLUMNS):
+        return None
+    return "\n".join(f"P[OUT, {PAYLOAD_COLUMNS[k]}] = {float(v)!r}" for k, v in values.items())
+
+
 def missing_forms(rule: Rule) -> list[str]:
     """The row's actions and predicates that have no kernel form (empty: the kernel covers it)."""
-    missing = [a for a in rule.actions if a != "DEFER" and a not in KERNEL_FORMS]
+    missing = [a for a in rule.actions if a != "DEFER" and kernel_form(a) is None]
     missing += [c for c in rule.conds if c.lstrip("!") not in KERNEL_PREDICATES]
     return missing
 
@@ -127,7 +141,7 @@ def row_body(index: int, rule: Rule) -> str:
         lines.append(f"t_{target} = -1")
     for action in rule.actions:
         lines.append(f"# {action}")
-        lines += KERNEL_FORMS[action].split("\n")
+        lines += kernel_form(action).split("\n")  # type: ignore[union-attr]
     for name, value in rule.updates.items():
         lines.append(f"G[a, {name}] = {_enum_name(value)}")
     for k, (signal, dest) in enumerate(rule.outputs):
@@ -301,8 +315,10 @@ def grow(MP, FREE, HD, HS, HM, C):
 
 @njit(cache=True)
 def kernel(mode, inject, stop, head_time, head_after, running, G, X, MP, FREE, HD, HS, HM, C, T,
-           SIGC, CJ, CB, CS, RECV, FIRED, LOG, LOGT, ROWS, ROWT, PDEF, LINK, rng, latmodel):
-    """Fire one injected message (mode 0) or deliver batches up to ``stop`` (mode 1)."""
+           SIGC, CJ, CB, CS, RECV, FIRED, LOG, LOGT, ROWS, ROWT, PDEF, ORDQ, LINK, rng,
+           latmodel):
+    """Fire one injected message (mode 0), deliver batches up to ``stop`` (mode 1), or run
+    the internal rows of agent ``inject`` (mode 2: switch orders just handed to it)."""
     P = np.zeros((NSLOTS, NP))
     PFS = np.zeros(NSLOTS, np.int64)
     OB_RCV = np.zeros(8, np.int64)
@@ -338,6 +354,12 @@ def kernel(mode, inject, stop, head_time, head_after, running, G, X, MP, FREE, H
             fm = inject
             ret = S_END
             state = S_FIRE
+        elif mode == 2:
+            if not first_pass:
+                break
+            first_pass = False
+            da = inject
+            state = S_INTERNAL
         else:
             if C[HN] == 0:
                 break

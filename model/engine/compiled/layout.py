@@ -45,6 +45,7 @@ AGENT_FIELDS = (
     "BUSY", "HELD", "SWITCHING", "PEND", "LCJ",  # busy_with, held, switching, pending_side ...
     "DQH", "DQT", "DQN",  # deferred mail: head, tail, count (linked through MNEXT)
     "AWL", "AWR", "NORD", "TARGET", "HASOFF",  # awaiting per side, orders, switch target
+    "SCK",  # the switch order's cause number
 )  # fmt: skip
 #: Payload fields, the first columns of MP (model.protocol.messages.Payload), then the header.
 PAYLOAD_FIELDS = (
@@ -58,6 +59,7 @@ COUNTERS = (
     "NLOG", "NROWS", "HN", "NFREE", "STEPS", "TICKS_RUN", "ERR", "ERR_AGENT", "ERR_SIGNAL",
     "ERR_SENDER", "INTERNAL_SENT", "PRUNE_AT", "DELIVERED",
     "OBS_MEMBERS", "OBS_BAL", "OBS_SWITCHES", "OBS_RUNNING", "QH",
+    "ORDH", "ORDT", "SWITCH_ORDERS",
 )  # fmt: skip
 #: Float values kept across calls (T, float64).
 TIMES = ("NOW", "LAST_DELIVERY", "TICK", "LATENCY", "FLOOR")

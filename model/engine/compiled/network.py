@@ -183,6 +183,11 @@ class CompiledNetwork(Network):
         self._call(0, slot, self._model.time)
         self._wake_to_head()
 
+    def run_internal(self, agent: int) -> None:
+        """The internal rows of an agent, now (``Controller.run_internal``)."""
+        self._call(2, agent, self._model.time)
+        self._wake_to_head()
+
     def deliver_due(self) -> None:
         """Deliver every message due now (one instant: outside the event loop's run-ahead)."""
         now = self._model.time
@@ -201,6 +206,8 @@ class CompiledNetwork(Network):
         self._event = None
         self.event_time = math.inf
         state = self.state
+        if self._model.timeline.orders:
+            stop = now  # (orders wait for a leader: after_batch must look after each instant)
         if self.head_due() <= now:
             state.T[T_["LAST_DELIVERY"]] = now
         state.T[T_["TICK"]] = tick
@@ -225,7 +232,7 @@ class CompiledNetwork(Network):
     ) -> None:
         """One kernel call, then what it recorded passed on to the model."""
         state, model = self.state, self._model
-        state.ensure(len(state.agents) + 1)
+        state.ensure(len(state.agents) + 1, model.ledger.switch_orders + state.orders_given)
         state.T[T_["NOW"]] = now
         state.C[C_["NLOG"]] = 0
         state.C[C_["NROWS"]] = 0
@@ -237,6 +244,7 @@ class CompiledNetwork(Network):
             "SWITCHES": ledger.switches,
             "JL": ledger.joins_left,
             "JR": ledger.joins_right,
+            "SWITCH_ORDERS": ledger.switch_orders,
         }
         for name, value in books.items():
             state.C[C_[name]] = value
@@ -255,8 +263,8 @@ class CompiledNetwork(Network):
                 mode, inject, stop, head_time, head_after, int(bool(model.running)),
                 state.G, state.X, state.MP, state.FREE, state.HD, state.HS, state.HM, state.C,
                 state.T, state.SIGC, state.CJ, state.CB, state.CS, state.RECV, state.FIRED,
-                state.LOG, state.LOGT, state.ROWS, state.ROWT, state.PDEF, state.LINK, model.rng,
-                self.latency_model,
+                state.LOG, state.LOGT, state.ROWS, state.ROWT, state.PDEF, state.ORDQ,
+                state.LINK, model.rng, self.latency_model,
             )  # fmt: skip
             if status != ERR_ROOM:
                 break
@@ -283,6 +291,8 @@ class CompiledNetwork(Network):
                 if record is not None:
                     record["balanced"] = True
         ledger.balance_maneuvers = int(C[C_["BAL"]])
+        ledger.switch_orders = int(C[C_["SWITCH_ORDERS"]])
+        ledger.switches = int(C[C_["SWITCHES"]])
         ledger.leader_reassignments = int(C[C_["REASSIGN"]])
         leader = int(C[C_["LEADER"]])
         if leader >= 0:

@@ -7,6 +7,7 @@ call. ``CompiledAgent`` is the Mesa agent whose state variables are these rows.
 
 from __future__ import annotations
 
+from collections import Counter, deque
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -38,6 +39,7 @@ LOG_WIDTH = CONSTANTS["LOG_WIDTH"]
 G_ = {name: k for k, name in enumerate(AGENT_FIELDS)}
 C_ = {name: k for k, name in enumerate(COUNTERS)}
 T_ = {name: k for k, name in enumerate(TIMES)}
+FORMATIONS = tuple(Formation)
 
 
 def payload_defaults() -> np.ndarray:
@@ -88,6 +90,8 @@ class KernelState:
         self.SIGC = np.zeros(len(Signal), dtype=np.int64)
         self.FIRED = np.zeros(len(TABLE), dtype=np.int64)
         self.PDEF = payload_defaults()
+        self.ORDQ = np.zeros(8, dtype=np.int64)  # switch orders handed to leaders, in order
+        self.orders_given = 0
         self.LINK = Dict.empty(key_type=types.int64, value_type=types.float64)
         self.agents: list[CompiledAgent] = []
 
@@ -98,8 +102,9 @@ class KernelState:
         self.ensure(slot + 1)
         return slot
 
-    def ensure(self, agents: int) -> None:
-        """Room for this many agents, their joins, and what one call can log."""
+    def ensure(self, agents: int, switch_orders: int = 0) -> None:
+        """Room for this many agents, their joins, switch orders, and what one call can log."""
+        self.CS = _grown(self.CS, switch_orders + 8)
         self.G = _grown(self.G, agents, -1)
         self.X = _grown(self.X, agents)
         self.RECV = _grown(self.RECV, agents)
@@ -115,6 +120,19 @@ class KernelState:
         self.MP, self.FREE, self.HD, self.HS, self.HM = grow(
             self.MP, self.FREE, self.HD, self.HS, self.HM, self.C
         )
+
+    def give_orders(self, row: int, codes: list[int]) -> None:
+        """Append switch orders for the agent in this row (the one leader that holds any)."""
+        C, G = self.C, self.G
+        held = np.flatnonzero(G[: len(self.agents), G_["NORD"]] > 0)
+        if len(held) and (len(held) > 1 or held[0] != row):
+            raise RuntimeError("engine 'compiled': switch orders held by two agents at once")
+        tail = int(C[C_["ORDT"]])
+        self.ORDQ = _grown(self.ORDQ, tail + len(codes))
+        self.ORDQ[tail : tail + len(codes)] = codes
+        C[C_["ORDT"]] = tail + len(codes)
+        G[row, G_["NORD"]] += len(codes)
+        self.orders_given += len(codes)
 
     def agent(self, slot: int) -> CompiledAgent | None:
         """The agent in a row, or None for -1."""
@@ -184,6 +202,52 @@ class CompiledAgent(FormationAgent):
         for name in ("AWL", "AWR", "NORD"):
             state.G[self.kernel_row, G_[name]] = 0
         super().__init__(model, world_pos)
+
+    @property
+    def orders(self) -> deque[Formation]:
+        """The switch orders this agent holds (a copy of the engine's queue)."""
+        state = self._state
+        head, count = int(state.C[C_["ORDH"]]), int(state.G[self.kernel_row, G_["NORD"]])
+        return deque(FORMATIONS[int(c)] for c in state.ORDQ[head : head + count])
+
+    @orders.setter
+    def orders(self, value: deque) -> None:
+        if value:
+            raise ValueError("engine 'compiled': switch orders are handed through the engine")
+
+    @property
+    def awaiting(self) -> Counter[str]:
+        """Held answers still due, per side (a copy of the engine's columns)."""
+        row = self._state.G[self.kernel_row]
+        return Counter(
+            {s: int(row[G_[k]]) for s, k in (("left", "AWL"), ("right", "AWR")) if row[G_[k]]}
+        )
+
+    @awaiting.setter
+    def awaiting(self, value: Counter) -> None:
+        self._state.G[self.kernel_row, G_["AWL"]] = value.get("left", 0)
+        self._state.G[self.kernel_row, G_["AWR"]] = value.get("right", 0)
+
+    @property
+    def switch_target(self) -> Formation | None:
+        """The formation the switch under way goes to (None before any)."""
+        code = int(self._state.G[self.kernel_row, G_["TARGET"]])
+        return None if code < 0 else FORMATIONS[code]
+
+    @switch_target.setter
+    def switch_target(self, value: Formation | None) -> None:
+        self._state.G[self.kernel_row, G_["TARGET"]] = (
+            -1 if value is None else FORMATIONS.index(value)
+        )
+
+    @property
+    def switch_cause(self) -> tuple[str, int]:
+        """The cause the switch wave is accounted to."""
+        return ("switch", int(self._state.G[self.kernel_row, G_["SCK"]]))
+
+    @switch_cause.setter
+    def switch_cause(self, value: tuple[str, int]) -> None:
+        self._state.G[self.kernel_row, G_["SCK"]] = value[1]
 
     @property
     def pending_side(self) -> str | None:
