@@ -207,3 +207,17 @@ def test_a_compiled_run_is_keyed_as_the_same_run_of_the_per_message_engine():
     messages = [type(run)(tuple((k, "messages" if k == "engine" else v) for k, v in run.params),
                           run.seed, run.max_time, run.time_limit) for run in runs[:5]]  # fmt: skip
     assert [run.key for run in runs[:5]] == [run.key for run in messages]
+
+
+def test_messages_in_flight_mid_run_are_the_same():
+    runs = []
+    for engine in ("messages", "compiled"):
+        model = FormationModel(n_agents=30, arrival_interval=0.0, rng=1, engine=engine)
+        model.run_until(6.0)
+        runs.append(
+            sorted(
+                (str(m.signal), due, m.receiver.unique_id, m.sender.unique_id, m.cause)
+                for m, due in model.network.in_flight()
+            )
+        )
+    assert runs[0] == runs[1] and runs[0]

@@ -127,6 +127,10 @@ class CompiledNetwork(Network):
         form = int(row[_MP["PFORM"]])
         payload = Payload(
             a=float(row[_MP["PA"]]), b=float(row[_MP["PB"]]), c=int(row[_MP["PC"]]),
+            i_left=int(row[_MP["PIL"]]), i_right=int(row[_MP["PIR"]]),
+            offset=(float(row[_MP["POX"]]), float(row[_MP["POY"]]))
+            if row[_MP["PHASOFF"]] else None,
+            first=bool(row[_MP["PFIRST"]]),
             counted=bool(row[_MP["PCOUNTED"]]), side=SIDE_NAMES.get(int(row[_MP["PSIDE"]]), ""),
             ln=agent(int(row[_MP["PLN"]])), rn=agent(int(row[_MP["PRN"]])),
             address=agent(int(row[_MP["PADDR"]])), imbalance=int(row[_MP["PIMB"]]),

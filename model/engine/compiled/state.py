@@ -275,7 +275,7 @@ class CompiledAgent(FormationAgent):
 
     @property
     def deferred(self) -> list:
-        """The mail this agent keeps, rebuilt from the engine's rows (read only)."""
+        """The message rows of the mail this agent keeps, in order (read only)."""
         state = self._state
         out, m = [], int(state.G[self.kernel_row, G_["DQH"]])
         while m >= 0:
