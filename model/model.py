@@ -20,8 +20,16 @@ from model.engine.messages import MessageEngine
 from model.engine.network import LATENCY_MODELS, Network, make_latency_sampler
 from model.engine.reliable import ReliableLinks, check_loss
 from model.engine.rest import Rest
-from model.modes.failures import Failures, Request, check_beacons, check_generated, check_losses
+from model.modes.failures import (
+    Failures,
+    Request,
+    assembly_window,
+    check_beacons,
+    check_generated,
+    check_losses,
+)
 from model.modes.script import (
+    FAIL_AT,
     ScriptEvent,
     Selector,
     check_number,
@@ -146,6 +154,16 @@ class FormationModel(Model):
         if p.sequential:
             script = [e for e in script if e.arrive is None]
 
+        if p.fail_at not in FAIL_AT:
+            raise ValueError(f"fail_at {p.fail_at!r}: expected one of {', '.join(FAIL_AT)}")
+        if p.fail_at == "assembly" and p.mode == "spatial":
+            raise ValueError(
+                "fail_at 'assembly' with mode 'spatial': spatial mode's failures strike at rest"
+            )
+        arrival_times = [e.t for e in script if e.arrive is not None]
+        if p.sequential:
+            arrival_times = [len(waiting) * p.arrival_interval]
+        window = assembly_window(arrival_times, n_free + 1, float(p.latency))
         super().__init__(rng=p.rng)
         self.timeline = Timeline(script, waiting, self.formation)
         self.spacing = float(p.spacing)
@@ -171,11 +189,19 @@ class FormationModel(Model):
         self.ledger = Ledger(clock)
         self.rest = Rest(clock, self.network, self.timeline.orders, self.stalled_agents)
         self.failures = Failures(self, beacon_period, beacon_timeout)
+        drawn: list[ScriptEvent] = []
         for kind, count in (("fail", p.failures), ("leave", p.leaves)):
             for _ in range(count):
-                self.failures.requests.append(
-                    Request(kind, Selector(p.fail_target), after_assembly=True)
-                )
+                if p.fail_at == "rest":
+                    self.failures.requests.append(
+                        Request(kind, Selector(p.fail_target), after_assembly=True, at_rest=True)
+                    )
+                    continue
+                t = float(self.rng.uniform(0.0, window))  # (section 11: "fail_at")
+                drawn.append(ScriptEvent(t, **{kind: Selector(p.fail_target)}))
+        for event in sorted(drawn, key=lambda e: e.t):
+            self.timeline.insert(event)
+        script = sorted([*script, *drawn], key=lambda e: e.t)
         if p.trace:
             self.network.trace = []
         self.event_loop = EventLoop(self, FormationModel.step)
@@ -308,9 +334,9 @@ class FormationModel(Model):
     # --- the scripted environment ---------------------------------------------------------
     def run_script(self) -> None:
         """Bring in the free agents, switch orders, failures and leaves due now."""
-        # Events wait while a heal is under way (docs/protocol.md section 11).
+        # Every event takes effect at its time, a heal under way or not (section 11).
         timeline = self.timeline
-        while not self.failures.healing and (event := timeline.due(self.time)) is not None:
+        while (event := timeline.due(self.time)) is not None:
             if event.arrive is not None:
                 timeline.next_arrival_due = False
                 self._arrive(event.arrive)
@@ -324,6 +350,12 @@ class FormationModel(Model):
 
     def _arrive(self, selector: Selector) -> None:
         """A free agent appears next to a member and discovers it (row b)."""
+        if not self.members:  # the formation dissolved and is not founded again yet
+            agent = self.engine.agent_class(self, self.leader_agent.position.copy())
+            agent.join_index, agent.arrival_time = self.ledger.arrivals, self.time
+            self.ledger.arrivals += 1
+            self.ledger.dissolve(agent)  # it waits with the dissolved ones (section 11)
+            return
         member = self.resolve(selector)
         angle = float(self.rng.uniform(0.0, 2.0 * math.pi))
         spot = member.position + SPAWN_DISTANCE * self.spacing * np.array(
@@ -336,6 +368,7 @@ class FormationModel(Model):
         agent.join_index = self.ledger.arrivals
         agent.arrival_time = self.time
         agent.met = self.engine.place_of(member)
+        agent.meeting = member
         self.ledger.arrivals += 1
         if self.engine.join(agent, member):
             return
@@ -354,9 +387,16 @@ class FormationModel(Model):
         return self.engine.walk(side, len(self.members))
 
     def _deliver(self, message: Message) -> None:
-        """Hand a message to the controller; one addressed to a gone member is lost."""
-        if not self.failures.is_gone(message.receiver):
-            self.controller.deliver(message)
+        """Hand a message to the controller; one to a gone or dissolved agent is lost, and one
+        from an agent its receiver took for failed is dropped (section 11)."""
+        receiver, sender = message.receiver, message.sender
+        if receiver.idle or receiver.unique_id in self.failures.gone:
+            if sender is not None:
+                sender.lost_to.add(receiver.unique_id)
+            return
+        if receiver.dead and sender is not None and sender.unique_id in receiver.dead:
+            return
+        self.controller.deliver(message)
 
     def after_batch(self) -> None:
         """After each delivery batch: heals and departures, switch orders, the next arrival."""
@@ -391,15 +431,12 @@ class FormationModel(Model):
         """Bring one more free agent in now, meeting the member the selector names."""
         selector = parse_selector(selector, "arrive_now")
         self.engine.check_idle("arrive_now")
-        if self.failures.healing:  # it waits for the heal, like a scripted arrival
-            self.timeline.insert(ScriptEvent(self.time, arrive=selector))
-        else:
-            self._arrive(selector)
+        self._arrive(selector)
         self.n_arrivals += 1
         self._called_at()
 
     def member_departs(self, agent: FormationAgent) -> None:
-        """Graceful leave of this member now, or at the next rest if the formation is busy."""
+        """Graceful leave of this member now, whatever is in flight."""
         if agent not in self.members:
             who = getattr(agent, "unique_id", agent)
             raise ValueError(f"member_departs(agent {who!r}): expected a member of the formation")

@@ -22,6 +22,7 @@ from model.engine.reliable import check_loss
 from model.modes.script import (
     ARRIVAL_POLICIES,
     DEPARTURE_TARGETS,
+    FAIL_AT,
     FORMATIONS,
     check_number,
     parse_events,
@@ -227,6 +228,10 @@ KEYWORDS: tuple[Keyword, ...] = (
             hint="int"),
     Keyword("fail_target", "random", "whom those failures and leaves hit",
             choice(DEPARTURE_TARGETS), "--fail-target", choices=DEPARTURE_TARGETS,
+            in_scenario=False,
+            hint="str"),
+    Keyword("fail_at", "rest", "when those strike: at rest after assembly, or at times drawn "
+            "over the assembly", choice(FAIL_AT), "--fail-at", choices=FAIL_AT,
             in_scenario=False,
             hint="str"),
     Keyword("trace", False, "keep every message in model.network.trace", boolean,

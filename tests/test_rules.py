@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -74,7 +75,7 @@ FAILURE_SCENARIOS = (
                 {"t": 0, "arrive": "leader"},
                 {"t": 0, "arrive": "leader"},
                 {"t": 20, "fail": "right_end"},
-                {"t": 20, "fail": "leader"},
+                {"t": 40, "fail": "leader"},  # once the first heal is done
             ],
         },
     ),
@@ -103,6 +104,12 @@ def test_every_row_fires_on_the_reference_scenarios():
         fired |= set(model.controller.fired)
     for build, args, kwargs in FAILURE_SCENARIOS:
         model = build(*args, rng=0, **kwargs)
+        model.run_to_rest()
+        fired |= set(model.controller.fired)
+    # faults mid-operation (x36-x41): drawn by a random search, kept in tests/fault_cases.json
+    for case in json.loads((Path(__file__).parent / "fault_cases.json").read_text()):
+        params = dict(case)
+        model = FormationModel(rng=params.pop("seed"), **params)
         model.run_to_rest()
         fired |= set(model.controller.fired)
     assert fired == {rule.label for rule in TABLE}

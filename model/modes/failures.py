@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 from model.engine.clock import check_clock
 from model.modes.script import DEPARTURE_TARGETS, Selector, check_number
 from model.protocol.messages import Message, Payload
-from model.protocol.state import Signal, Status
+from model.protocol.state import Alignment, Balance, NeighbourRole, Role, Signal, Status
 from model.world import invariants
 
 if TYPE_CHECKING:
@@ -68,10 +68,25 @@ class Request:
     kind: str
     who: Selector | FormationAgent
     after_assembly: bool = False
+    at_rest: bool = True  # wait for the formation to be at rest (else: strike at once)
+
+
+def assembly_window(arrival_times: list[float], n_agents: int, latency: float) -> float:
+    """Over what time ``fail_at="assembly"`` draws its faults: the last arrival plus n waves."""
+    return max(arrival_times, default=0.0) + n_agents * latency
 
 
 class Failures:
-    """Applies failures and leaves one at a time and keeps the account of every heal."""
+    """Applies failures and leaves and keeps the account of every heal (section 11).
+
+    A request ``at_rest`` waits for the formation to be at rest with no heal open (the
+    generated failures with ``fail_at="rest"``); every other one strikes at its time, whatever
+    is in flight. A struck member stops at once; mail to it is lost, and its sender learns so
+    from the beacons. Each neighbour, and every agent waiting on it, notices at the first
+    beacon deadline missed: where its own state and the link were clean it heals locally (the
+    rows x20-x35); elsewhere its piece dissolves (x36-x42), and the dissolved agents meet the
+    formation again (a new one, founded by the first of them, when none is left).
+    """
 
     def __init__(self, model: FormationModel, beacon_period: float, beacon_timeout: float) -> None:
         self.model = model
@@ -79,40 +94,53 @@ class Failures:
         self.beacon_timeout = beacon_timeout
         self.requests: deque[Request] = deque()
         self.gone: dict[int, float] = {}  # unique_id -> time it stopped beaconing
+        self.last_beacon: dict[int, Payload] = {}  # a failed member's last beacon
         self.heals: list[dict[str, Any]] = []
         self.counts = {"fail": 0, "leave": 0}
-        self._open: dict[str, Any] | None = None
-        self._notices: list[tuple[float, Message]] = []  # beacon timeouts still to fire
+        self.free_failures = 0  # newcomers that failed before their place was settled
+        self.dissolved = 0  # members that dissolved (their piece could not heal locally)
+        self.reseeds = 0  # times the dissolved agents founded the formation anew
+        self.rejoins: set[int] = set()  # join indices of dissolved agents meeting it again
+        self.pool: list[FormationAgent] = []  # dissolved agents waiting to meet the formation
+        self._open: list[dict[str, Any]] = []
+        self._notices: list[tuple[float, FormationAgent, tuple[str, int]]] = []
         self._check_scheduled = math.inf
+        self._watch_at = math.inf
+        self._told: dict[int, set[int]] = {}  # a leaver's id -> the neighbours its Leave tells
+        model.ledger.on_dissolve.append(self._dissolved)
 
     # --- state seen by the model ---------------------------------------------------------
     @property
     def healing(self) -> bool:
-        """A heal is under way: other scripted events wait for it."""
-        return self._open is not None
+        """A heal is under way (sequential arrivals and at-rest departures wait for it)."""
+        return bool(self._open)
 
     @property
     def busy(self) -> bool:
-        """A heal is under way or a failure or leave is still to happen."""
-        return self._open is not None or bool(self.requests)
+        """A heal is under way, a failure or leave is still to happen, or an agent to rejoin."""
+        return bool(self._open or self.requests or self.pool or self._notices)
 
     def is_gone(self, agent: FormationAgent) -> bool:
         """The agent failed or left: it is no part of the formation any more."""
         return agent.unique_id in self.gone
 
     def request(
-        self, kind: str, who: Selector | FormationAgent, after_assembly: bool = False
+        self,
+        kind: str,
+        who: Selector | FormationAgent,
+        after_assembly: bool = False,
+        at_rest: bool = False,
     ) -> None:
-        """Queue a failure or leave; it happens at the next rest."""
-        self.requests.append(Request(kind, who, after_assembly))
+        """A failure or leave: at once, or (``at_rest``) at the next rest."""
+        self.requests.append(Request(kind, who, after_assembly, at_rest))
         self.model.running = True
         self.poll()
 
     def leave_now(self, agent: FormationAgent) -> bool:
         """Graceful leave of this member at once (a spatial timeout); False if a heal is open."""
-        if self._open is not None or len(self.model.members) < 2:
+        if self._open or len(self.model.members) < 2:
             return False
-        self._depart("leave", agent)
+        self._strike("leave", agent, trusted=True)
         return True
 
     def rejoin(self, agent: FormationAgent) -> None:
@@ -123,7 +151,7 @@ class Failures:
     def _settled(self) -> bool:
         model = self.model
         return (
-            self._open is None
+            not self._open
             and model.rest.messages_quiet()
             and model.time >= self._moving_until()
             and model.rest.nobody_waiting()
@@ -138,31 +166,55 @@ class Failures:
         return end if spatial is None else max(end, spatial.motion_end)
 
     def poll(self) -> None:
-        """Close the open heal if the formation is at rest; then start the next departure."""
-        if self._open is None and not self.requests:
+        """Close the open heals if the formation is at rest; then start the next departure."""
+        if not self._open and not self.requests:
             return  # the common case, after every delivery batch: nothing to do
         model = self.model
+        if self._open and self._watch_at == math.inf:
+            self._watch()  # (a member may have come to rely on a lost one since)
         # A heal closes on the protocol's state: messages, notices and its own timed moves.
         # Searchers and detours move below the protocol and never hold it open (section 10).
-        if self._open is not None and not self._notices and model.network.idle:
+        if self._open and not self._notices and not self.pool and model.network.idle:
             if model.rest.moving():
                 self._schedule_check(model.rest.motion_end)
                 return
-            self._close()
-        if not self.requests or not self._settled():
-            moving_until = self._moving_until()
-            if self.requests and model.time < moving_until:
-                self._schedule_check(moving_until)
-            return
-        head = self.requests[0]
-        if head.after_assembly and not model.timeline.assembled():
-            return
-        self.requests.popleft()
-        agent = head.who if not isinstance(head.who, Selector) else model.resolve(head.who)
-        if self.is_gone(agent) or agent.SF is not Status.IN_FORMATION:
-            self.poll()
-            return
-        self._depart(head.kind, agent)
+            # (searchers in spatial mode are free agents below the protocol: not waited for)
+            waiting = model.members if model.spatial is not None else model.stalled_agents()
+            if not any(a.waiting for a in waiting):
+                self._close()
+        while self.requests:
+            head = self.requests[0]
+            if head.at_rest:
+                if not self._settled():
+                    moving_until = self._moving_until()
+                    if model.time < moving_until:
+                        self._schedule_check(moving_until)
+                    return
+                if head.after_assembly and not model.timeline.assembled():
+                    return
+            agent = self._target(head.who)
+            if agent is None:
+                return  # no member to spare yet: it waits for one
+            self.requests.popleft()
+            self._strike(head.kind, agent)
+            if head.at_rest:
+                return
+
+    def _target(self, who: Selector | FormationAgent) -> FormationAgent | None:
+        """The agent a request strikes now, or None while none may be struck."""
+        model = self.model
+        if not isinstance(who, Selector):
+            return None if self.is_gone(who) else who
+        if who.name == "newcomer":
+            for agent in reversed(list(model.agents)):
+                free = agent.SF is Status.FREE and not agent.idle and not self.is_gone(agent)
+                if free and agent.meeting is not None:
+                    return agent
+            who = Selector("random")
+        if len(model.members) < 2:
+            return None
+        agent = model.resolve(who)
+        return agent if agent in model.members else None  # (no leader mid-reassembly: wait)
 
     def _schedule_check(self, at: float) -> None:
         if at < self._check_scheduled or self._check_scheduled <= self.model.time:
@@ -174,79 +226,235 @@ class Failures:
         self.poll()
 
     # --- a departure ---------------------------------------------------------------------
-    def _depart(self, kind: str, agent: FormationAgent) -> None:
+    def _strike(self, kind: str, agent: FormationAgent, trusted: bool = False) -> None:
+        """The fault strikes now (``trusted``: a spatial timeout's leave, healed locally)."""
         model = self.model
         now = model.time
         k = len(self.heals)
         self.counts[kind] += 1
+        member = agent in model.members
         record: dict[str, Any] = {
             "kind": kind,
             "time": now,
             "agent": agent.unique_id,
             "role": str(agent.public_role),
             "size_before": len(model.members),
+            "during": self._during(),
             "heal_time": None,
             "messages": 0,
             "valid": None,
+            "repair": "heal",
         }
         self.heals.append(record)
-        self._open = record
+        self._open.append(record)
         self.gone[agent.unique_id] = now
-        model.members.remove(agent)
+        if agent in self.pool:
+            self.pool.remove(agent)
         cause = ("heal", k)
-        if kind == "leave":
+        if member:
+            model.members.remove(agent)
+        else:
+            self.free_failures += 1
+        if kind == "leave" and member:
+            clean = trusted or (agent.steady and agent.awaits is None and self._links_clean(agent))
+            self._told[agent.unique_id] = {
+                n.unique_id for n in (agent.left_n, agent.right_n) if n is not None
+            }
             agent.sync_position()  # it stays where it is, a free agent again
             agent.offset, agent.world_pos = None, agent.position.copy()
-            model.controller.deliver(Message(Signal.DEPART, None, agent, cause))
-        else:
+            model.controller.deliver(
+                Message(Signal.DEPART, None, agent, cause, Payload(clean=clean))
+            )
+        else:  # a failure (a newcomer that leaves just walks away: it has nobody to tell)
+            steady = member and agent.steady and agent.awaits is None and not agent.lost_to
+            self.last_beacon[agent.unique_id] = Payload(
+                ln=agent.left_n, rn=agent.right_n, clean=steady
+            )
             self._schedule_silence(agent, cause)
             agent.SF = Status.FREE  # inert: it neither leads nor answers any more
             agent.left_n = agent.right_n = None
         model.timeline.last_run = max(model.timeline.last_run, now)
+        self._watch()  # agents waiting on it notice at the next beacon instant
         self.poll()
 
+    def _during(self) -> str:
+        """What the fault strikes in the middle of: "rest", or the kinds of work under way."""
+        model = self.model
+        kinds = {msg.cause[0] for msg, _ in model.network.in_flight()}
+        if any(a.SF is Status.FREE and not a.idle and a.meeting is not None for a in model.agents):
+            kinds.add("join")
+        if any(a.held or a.switching for a in model.members):
+            kinds.add("switch")
+        kinds &= {"join", "balance", "switch", "heal"}
+        return "+".join(sorted(kinds)) or "rest"
+
+    def _link_clean(self, gone: FormationAgent, agent: FormationAgent) -> bool:
+        """Nothing in flight between them and nothing lost: their beacons' counts agree."""
+        if agent.unique_id in gone.lost_to or gone.unique_id in agent.lost_to:
+            return False
+        pair = {id(gone), id(agent)}
+        for msg, _ in self.model.network.in_flight():
+            if msg.sender is not None and {id(msg.sender), id(msg.receiver)} == pair:
+                return False
+        return True
+
+    def _links_clean(self, agent: FormationAgent) -> bool:
+        return all(
+            self._link_clean(agent, n) for n in (agent.left_n, agent.right_n) if n is not None
+        )
+
     def _schedule_silence(self, agent: FormationAgent, cause: tuple[str, int]) -> None:
-        """Each neighbour notices at the first beacon deadline missed after the failure."""
+        """Its listeners notice at the first beacon deadline missed after the failure."""
         period = self.beacon_period
         last_beacon = math.floor(self.model.time / period) * period
         deadline = last_beacon + self.beacon_timeout
-        heard = Payload(ln=agent.left_n, rn=agent.right_n)  # its last beacon
-        for neighbour in (agent.left_n, agent.right_n):
-            if neighbour is None:
-                continue
-            self._notices.append(
-                (deadline, Message(Signal.SILENCE, agent, neighbour, cause, heard.copy()))
-            )
-        if self._notices:
-            self.model.schedule_event(self._notice_due, at=deadline)
+        self._notices.append((deadline, agent, cause))
+        self.model.schedule_event(self._notice_due, at=deadline)
 
     def _notice_due(self) -> None:
-        """The beacon deadline has passed: the neighbours take the silent member for failed."""
+        """The beacon deadline has passed: the listeners take the silent member for failed."""
         now = self.model.time
-        due = [msg for t, msg in self._notices if t <= now]
-        self._notices = [(t, msg) for t, msg in self._notices if t > now]
-        for msg in due:
-            if not self.is_gone(msg.receiver):
-                self.model.controller.deliver(msg)
+        due = [(gone, cause) for t, gone, cause in self._notices if t <= now]
+        self._notices = [n for n in self._notices if n[0] > now]
+        for gone, cause in due:
+            heard = self.last_beacon[gone.unique_id]
+            listeners = [n for n in (heard.ln, heard.rn) if n is not None]
+            listeners += [a for a, _ in self._stale() if a not in listeners and _refers(a, gone)]
+            for listener in listeners:
+                if self.is_gone(listener) or listener.idle:
+                    continue
+                self._notify(listener, gone, cause)
+        self._watch()
         self.poll()
 
-    def _close(self) -> None:
-        """The formation is at rest again: record the heal's time, cost and validity."""
+    def _notify(self, listener: FormationAgent, gone: FormationAgent, cause: tuple) -> None:
+        """Hand a listener the Silence input of a gone (or dissolved) agent, with its beacon."""
+        heard = self.last_beacon.get(gone.unique_id)
+        if heard is None or gone.idle:
+            payload = Payload(clean=False)
+        else:
+            payload = heard.copy()
+            payload.clean = heard.clean and self._link_clean(gone, listener)
+        listener.dead.add(gone.unique_id)
+        self.model.controller.deliver(Message(Signal.SILENCE, gone, listener, cause, payload))
+
+    # --- the watch: beacons that name a gone or dissolved agent ------------------------------
+    def _stale(self) -> list[tuple[FormationAgent, FormationAgent]]:
+        """Agents that rely on one that has failed (past its deadline) or dissolved."""
+        found = []
+        noticed = {g.unique_id for _, g, _ in self._notices}
+        for agent in self.model.agents:
+            if agent.idle or agent.unique_id in self.gone:
+                continue
+            for other in _relied_on(agent):
+                uid = other.unique_id
+                if uid in agent.dead or uid in noticed:
+                    continue
+                if agent.unique_id in self._told.get(uid, ()):
+                    continue  # its Leave tells this neighbour
+                if other.idle or uid in self.gone:
+                    found.append((agent, other))
+                    break
+        return found
+
+    def _watch(self) -> None:
+        """Schedule the next beacon instant if an agent relies on a lost one or must rejoin."""
+        if self.pool or self._stale():
+            period = self.beacon_period
+            at = (math.floor(self.model.time / period) + 1) * period
+            if at < self._watch_at or self._watch_at <= self.model.time:
+                self._watch_at = at
+                self.model.schedule_event(self._watch_due, at=at)
+
+    def _watch_due(self) -> None:
+        """A beacon instant: notices for silent or dissolved agents relied on; rejoins."""
+        self._watch_at = math.inf
+        for agent, other in self._stale():
+            if not agent.idle and not self.is_gone(agent):
+                cause = self._open[-1] if self._open else None
+                k = self.heals.index(cause) if cause is not None else len(self.heals) - 1
+                self._notify(agent, other, ("heal", k))
+        self._rejoin()
+        self._watch()
+        self.poll()
+
+    def _dissolved(self, agent: FormationAgent, member: bool) -> None:
+        """An agent has left its piece (x36-x42): clear its state; it will meet the formation."""
+        agent.sync_position()
+        agent.offset, agent.world_pos = None, agent.position.copy()
+        agent.SF = Status.FREE
+        agent.R, agent.A, agent.RN, agent.B = (
+            Role.LEADER,
+            Alignment.RIGHT,
+            NeighbourRole.LEADER,
+            Balance.BALANCED,
+        )
+        agent.left_n = agent.right_n = agent.busy_with = agent.awaits = agent.meeting = None
+        agent.left_count = agent.right_count = 0
+        agent.held = agent.switching = False
+        agent.awaiting.clear()
+        agent.orders.clear()
+        agent.switch_target = None
+        agent.deferred = []
+        agent.pending_side = None
+        agent.pending_sends = []
+        agent.census = {}
+        agent.lost_to = set()
+        agent.dead = set()  # it rejoins only once no mail is in flight: nothing stale is left
+        for record in self._open:
+            record["repair"] = "reassembly"
+        if self.is_gone(agent):
+            return  # a member leaving mid-operation: it dissolved its piece as it went
+        if member:
+            self.dissolved += 1
+        agent.idle = True
+        self.pool.append(agent)
+        self._watch()
+
+    def _rejoin(self) -> None:
+        """The dissolved agents meet the formation again; with none left, the first founds it."""
         model = self.model
-        record, self._open = self._open, None
-        end = max(model.network.last_delivery, self._last_notice(record), model.rest.motion_end)
-        record["heal_time"] = end - record["time"]
-        record["messages"] = model.network.cause_counts.get(("heal", len(self.heals) - 1), 0)
+        if not self.pool or not model.network.idle:
+            return
+        if not model.members:
+            seed = self.pool.pop(0)
+            seed.idle = False
+            seed.SF = Status.IN_FORMATION
+            seed.R = Role.LEADER
+            seed.F = model.timeline.ordered_formation  # every order so far, taken at once
+            model.timeline.orders.clear()
+            seed.offset = list(model.frame.offset_of_world(seed.world_pos))
+            model.ledger.found(seed)
+            self.reseeds += 1
+        pool, self.pool = self.pool, []
+        for agent in pool:
+            agent.idle = False
+            member = model.resolve(Selector("random"))
+            model.discover(agent, member)
+            self.rejoins.add(agent.join_index)
+
+    def _close(self) -> None:
+        """The formation is at rest again: record the heals' time, cost and validity."""
+        model = self.model
+        records, self._open = self._open, []
+        last = max(record["time"] for record in records)
+        end = max(model.network.last_delivery, model.rest.motion_end, last)
+        end = max([end] + [self._last_notice(r) for r in records])
         snap = model.snapshot()
         snap["at_rest"] = True  # quiescent now but for later scripted events
         if model.spatial is not None:  # detours and searches go on below the protocol
             snap = model.spatial.settled_view(snap)
-        record["valid"] = not invariants.violations(snap)
+        valid = not invariants.violations(snap)
+        for record in records:
+            k = self.heals.index(record)
+            record["heal_time"] = end - record["time"]
+            record["messages"] = model.network.cause_counts.get(("heal", k), 0)
+            record["valid"] = valid
         model.timeline.last_run = max(model.timeline.last_run, end)
         model.run_script()
 
     def _last_notice(self, record: dict[str, Any]) -> float:
-        if record["kind"] == "leave":
+        if record["kind"] == "leave" and record["role"] != "free":
             return record["time"]
         period = self.beacon_period
         return math.floor(record["time"] / period) * period + self.beacon_timeout
@@ -287,4 +495,43 @@ class Failures:
             "resends": 0 if reliable is None else reliable.resends,
             "acks": 0 if reliable is None else reliable.acks,
             "beacons": self.beacons(),
+            "free_failures": self.free_failures,
+            "dissolved": self.dissolved,
+            "reseeds": self.reseeds,
+            "rejoin_messages": sum(
+                model.network.cause_counts.get(("join", k), 0) for k in self.rejoins
+            ),
+            "partitions": self.partitions(),
         }
+
+    def partitions(self) -> int:
+        """How many separate chains the members form (0 when they form one, or none)."""
+        members = self.model.members
+        seen: set[int] = set()
+        pieces = 0
+        for start in members:
+            if id(start) in seen:
+                continue
+            pieces += 1
+            stack = [start]
+            while stack:
+                agent = stack.pop()
+                if id(agent) in seen:
+                    continue
+                seen.add(id(agent))
+                stack += [
+                    n for n in (agent.left_n, agent.right_n) if n is not None and n in members
+                ]
+        return pieces if pieces > 1 else 0
+
+
+def _relied_on(agent: FormationAgent) -> tuple[FormationAgent, ...]:
+    """The agents whose beacons this one listens to: neighbours, the awaited, the one met."""
+    others = [agent.left_n, agent.right_n, agent.busy_with, agent.awaits]
+    if agent.SF is Status.FREE:
+        others.append(agent.meeting)
+    return tuple(o for o in others if o is not None)
+
+
+def _refers(agent: FormationAgent, other: FormationAgent) -> bool:
+    return any(o is other for o in _relied_on(agent))

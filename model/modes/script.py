@@ -14,7 +14,8 @@ ARRIVAL_POLICIES = ("random", "leader", "left_end", "right_end", "alternate_ends
 NAMED_MEMBERS = ("leader", "left_end", "right_end", "random")
 SIDES = ("left", "right")
 EVENT_KINDS = ("arrive", "switch", "fail", "leave")
-DEPARTURE_TARGETS = ("random", "leader", "left_end", "right_end")
+DEPARTURE_TARGETS = ("random", "leader", "left_end", "right_end", "newcomer")
+FAIL_AT = ("rest", "assembly")
 
 
 @dataclass(frozen=True)

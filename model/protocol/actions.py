@@ -219,6 +219,7 @@ def act_answer_info(ctx: Context) -> None:
     out.offset = (agent.offset[0], agent.offset[1])
     out.formation = agent.F
     out.ln, out.rn = agent.left_n, agent.right_n
+    out.epoch = agent.epoch
 
 
 def act_commit_sender(ctx: Context) -> None:
@@ -250,6 +251,7 @@ def act_adopt(ctx: Context) -> None:
 
 def act_joined(ctx: Context) -> None:
     """Record the join in the ledger."""
+    ctx.agent.epoch = ctx.msg.payload.epoch
     ctx.ledger.record_join(ctx.agent, ctx.msg)
 
 
@@ -273,6 +275,8 @@ def act_count(ctx: Context) -> None:
     else:
         side = RIGHT if msg.signal is Signal.L_FORWARD else LEFT
         ctx.out.counted = True
+    if msg.payload.epoch < agent.epoch:
+        return  # joined before this leader's census passed its place: the census counted it
     if agent.F is Formation.COLUMN:
         set_counts(agent, 0 if agent.B is Balance.SEMI_BALANCED else 1)
     else:
@@ -285,7 +289,7 @@ def act_count(ctx: Context) -> None:
 def act_jumped(ctx: Context) -> None:
     """Name the side of the uncounted join for the COUNT sent inwards."""
     side = RIGHT if ctx.msg.signal is Signal.L_FORWARD else LEFT
-    ctx.payload_for["inward"] = Payload(side=side)
+    ctx.payload_for["inward"] = Payload(side=side, epoch=ctx.out.epoch)
     ctx.out.counted = True
 
 
@@ -439,7 +443,7 @@ def act_link(ctx: Context) -> None:
 def act_depart(ctx: Context) -> None:
     """Leave the formation: tell both neighbours who is beyond, then drop every link."""
     agent = ctx.agent
-    notice = Payload(ln=agent.left_n, rn=agent.right_n)
+    notice = Payload(ln=agent.left_n, rn=agent.right_n, clean=ctx.msg.payload.clean)
     ctx.targets["was_left"], ctx.targets["was_right"] = agent.left_n, agent.right_n
     ctx.payload_for["was_left"] = ctx.payload_for["was_right"] = notice
     agent.left_n = agent.right_n = None
@@ -463,7 +467,9 @@ def act_bridge(ctx: Context) -> None:
     beyond = pay.rn if side == RIGHT else pay.ln
     agent.set_neighbour(side, beyond)
     ctx.targets["bridge"] = beyond
-    ctx.payload_for["bridge"] = Payload(c=0 if agent.is_leader else 1)
+    ctx.payload_for["bridge"] = Payload(
+        c=0 if agent.is_leader else 1, fits=_slot(agent), formation=agent.F
+    )
 
 
 def act_lost(ctx: Context) -> None:
@@ -476,15 +482,65 @@ def act_shift_in(ctx: Context) -> None:
     agent = ctx.agent
     if agent.F is Formation.COLUMN:
         agent.move_by(0.0, 1.0)
-        return
-    dx = -1.0 if agent.A is Alignment.RIGHT else 1.0
-    agent.move_by(dx, 1.0 if agent.F is Formation.WEDGE else 0.0)
+    else:
+        dx = -1.0 if agent.A is Alignment.RIGHT else 1.0
+        agent.move_by(dx, 1.0 if agent.F is Formation.WEDGE else 0.0)
+    ctx.out.fits, ctx.out.formation = _slot(agent), agent.F
+
+
+def _slot(agent: FormationAgent) -> tuple[float, float]:
+    return (agent.offset[0], agent.offset[1])
+
+
+def fits_behind(agent: FormationAgent, pay: Payload) -> bool:
+    """A Close fits: shifted one slot in, the member sits one slot outside the sender's."""
+    if pay.fits is None or pay.formation is not agent.F:
+        return False
+    if agent.F is Formation.COLUMN:
+        out, drop = 0.0, 1.0
+    else:
+        out = 1.0 if agent.A is Alignment.RIGHT else -1.0
+        drop = 1.0 if agent.F is Formation.WEDGE else 0.0
+    x, y = agent.offset  # where it sits now; shifted in it sits at (x - out, y + drop)
+    fx, fy = pay.fits
+    return abs(x - out - (fx + out)) < 1e-9 and abs(y + drop - (fy - drop)) < 1e-9
 
 
 def act_link_in(ctx: Context) -> None:
-    """Store the sender as the neighbour towards the leader."""
+    """Store the sender as the neighbour towards the leader (a Close or Crown awaited is in)."""
     agent = ctx.agent
     agent.set_neighbour(agent.inward_side, ctx.msg.sender)
+    agent.awaits = None
+
+
+def act_await_inner(ctx: Context) -> None:
+    """Wait for the Close of the member beyond the gone one, whose address its beacon gave."""
+    agent, pay = ctx.agent, ctx.msg.payload
+    agent.awaits = pay.ln if agent.inward_side == LEFT else pay.rn
+
+
+def act_await_right(ctx: Context) -> None:
+    """Wait for the Crown of the gone leader's right follower."""
+    ctx.agent.awaits = ctx.msg.payload.rn
+
+
+def act_dissolve(ctx: Context) -> None:
+    """Pass the dissolve wave to every linked agent but the sender; then leave the formation."""
+    agent, sender = ctx.agent, ctx.msg.sender
+    for key, other in (
+        ("flood_left", agent.left_n),
+        ("flood_right", agent.right_n),
+        ("flood_busy", agent.busy_with),
+    ):
+        if other is not None and other is not sender and other.unique_id not in agent.dead:
+            ctx.targets[key] = other
+    ctx.out = Payload()
+    ctx.ledger.dissolve(agent)
+
+
+def act_give_up(ctx: Context) -> None:
+    """A newcomer stops negotiating: it will meet the formation again."""
+    ctx.ledger.dissolve(ctx.agent)
 
 
 def act_take_over(ctx: Context) -> None:
@@ -497,16 +553,25 @@ def act_take_over(ctx: Context) -> None:
     ctx.targets["crown"] = other
     ctx.targets["close"] = outward
     ctx.payload_for["crown"] = Payload()
-    ctx.payload_for["close"] = Payload(c=0)
+    ctx.payload_for["close"] = Payload(c=0, fits=_slot(agent), formation=agent.F)
     agent.census = {}
     for side in (LEFT, RIGHT):
         first = agent.neighbour(side)
         if first is not None:
             agent.census[side] = None
             ctx.targets["census_" + side] = first
-            ctx.payload_for["census_" + side] = Payload(c=0, side=side, address=agent)
+            ctx.payload_for["census_" + side] = Payload(
+                c=0, side=side, address=agent, epoch=agent.epoch + 1
+            )
+    agent.epoch += 1
+    ctx.payload_for["crown"].epoch = agent.epoch
     set_counts(agent, 0)
     ctx.ledger.note_takeover(agent)
+
+
+def act_epoch(ctx: Context) -> None:
+    """A new leader's census or Crown passes: joins here from now on are counted by waves."""
+    ctx.agent.epoch = max(ctx.agent.epoch, ctx.msg.payload.epoch)
 
 
 def act_census_end(ctx: Context) -> None:
@@ -522,7 +587,12 @@ def act_tally(ctx: Context) -> None:
         return
     left, right = agent.census.get(LEFT, 0), agent.census.get(RIGHT, 0)
     agent.census = {}
-    set_counts(agent, (left + right) % 2 if agent.F is Formation.COLUMN else left - right)
+    # joins placed after the census passed their member were counted meanwhile: add them
+    if agent.F is Formation.COLUMN:
+        since = 1 if agent.B is Balance.SEMI_BALANCED else 0
+        set_counts(agent, (left + right + since) % 2)
+    else:
+        set_counts(agent, left - right + agent.left_count - agent.right_count)
 
 
 #: Actions that never write the outgoing payload (they may read it): a row made of these alone
@@ -593,6 +663,11 @@ ACTIONS: dict[str, Callable[[Context], None]] = {
     "TAKE_OVER": act_take_over,
     "CENSUS_END": act_census_end,
     "TALLY": act_tally,
+    "EPOCH": act_epoch,
+    "AWAIT:inner": act_await_inner,
+    "AWAIT:right": act_await_right,
+    "DISSOLVE": act_dissolve,
+    "GIVE_UP": act_give_up,
 }
 
 
@@ -629,4 +704,24 @@ PREDICATES: dict[str, Predicate] = {
     "gone_inward": lambda agent, msg: agent.side_of(msg.sender) == agent.inward_side,
     "gone_had_right": lambda agent, msg: msg.payload.rn is not None,
     "from_leader": lambda agent, msg: msg.payload.c == 0,
+    "concerns_gone": lambda agent, msg: (
+        agent.side_of(msg.sender) is not None
+        or agent.busy_with is msg.sender
+        or agent.awaits is msg.sender
+    ),
+    "clean_gone": lambda agent, msg: (
+        agent.steady
+        and agent.awaits is None
+        and msg.payload.clean
+        and msg.sender.unique_id not in agent.lost_to
+    ),
+    "clean_leave": lambda agent, msg: agent.steady and msg.payload.clean,
+    "close_fits": lambda agent, msg: (
+        agent.steady
+        and agent.awaits in (None, msg.sender)
+        and agent.neighbour(agent.inward_side) is not None
+        and agent.neighbour(agent.inward_side).unique_id not in agent.lost_to
+        and fits_behind(agent, msg.payload)
+    ),
+    "crown_fits": lambda agent, msg: agent.steady and agent.awaits is msg.sender,
 }

@@ -64,6 +64,13 @@ class FormationAgent(ContinuousSpaceAgent):
         self.pending_sends: list[Message] = []
         self.last_counted_join = -1
         self.census: dict[str, int | None] = {}  # a new leader's side counts still due (heal)
+        # Faults at any moment (docs/protocol.md section 11).
+        self.meeting: FormationAgent | None = None  # a newcomer: the member it met
+        self.awaits: FormationAgent | None = None  # the member whose Close or Crown it awaits
+        self.lost_to: set[int] = set()  # ids its mail never reached (their beacons said so)
+        self.dead: set[int] = set()  # ids it took for failed: their late mail is dropped
+        self.epoch = 0  # the last leader census seen: joins before it are counted by it
+        self.idle = False  # dissolved: free, dropping all mail, waiting to meet the formation
         # Where the agent is: a frame offset once in formation, a world point while free.
         self.offset: list[float] | None = None
         self.world_pos = np.asarray(world_pos, dtype=float)
@@ -139,7 +146,24 @@ class FormationAgent(ContinuousSpaceAgent):
     def ready(self) -> bool:
         """In formation and not waiting on a split or a relink."""
         return (
-            self.SF is Status.IN_FORMATION and self.busy_with is None and self.pending_side is None
+            self.SF is Status.IN_FORMATION
+            and self.busy_with is None
+            and self.pending_side is None
+            and not self.census  # a new leader counts its sides before it balances (x25)
+        )
+
+    @property
+    def steady(self) -> bool:
+        """In formation and in no operation: nothing deferred, held, awaited or half done."""
+        return (
+            self.SF is Status.IN_FORMATION
+            and self.busy_with is None
+            and self.pending_side is None
+            and not self.held
+            and not self.switching
+            and not self.deferred
+            and not self.census
+            and not any(v > 0 for v in self.awaiting.values())
         )
 
     @property
@@ -153,6 +177,7 @@ class FormationAgent(ContinuousSpaceAgent):
             or self.orders
             or self.busy_with is not None
             or self.pending_side is not None
+            or self.awaits is not None
             or self.SF is Status.FREE
         )
 

@@ -38,6 +38,7 @@ class Ledger:
         self.switch_orders = 0
         self.switches = 0
         self.on_join: list[Callable[[FormationAgent], None]] = []
+        self.on_dissolve: list[Callable[[FormationAgent, bool], None]] = []
 
     def found(self, leader: FormationAgent) -> None:
         """The formation begins: its first member, the initial leader."""
@@ -69,6 +70,14 @@ class Ledger:
             self.joins_left += 1
         else:
             self.joins_right += 1
+
+    def dissolve(self, agent: FormationAgent) -> None:
+        """An agent leaves the formation (or its negotiation) to meet it again (x36-x42)."""
+        member = agent in self.members
+        if member:
+            self.members.remove(agent)
+        for listener in self.on_dissolve:
+            listener(agent, member)
 
     def record_balance(self, leader: FormationAgent) -> tuple[str, int]:
         """The leader starts a balance maneuver and hands its role on; the maneuver's cause."""

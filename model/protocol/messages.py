@@ -32,6 +32,9 @@ class Payload:
     imbalance: int = 0  # balance: the left-minus-right count handed to the new leader
     formation: Formation | None = None  # answer: the formation being performed (F)
     first: bool = False  # a newcomer's own wave on its first hop (never copied on)
+    clean: bool = True  # a notice: the gone member was steady and nothing was lost between
+    fits: tuple[float, float] | None = None  # Close: where the sender now sits
+    epoch: int = 0  # the last leader census the join's member had seen (section 11)
 
     def copy(self) -> Payload:
         """A shallow copy to grow and send on (``first`` is not carried on)."""
@@ -49,6 +52,7 @@ class Payload:
             offset=self.offset,
             imbalance=self.imbalance,
             formation=self.formation,
+            epoch=self.epoch,
         )
 
 

@@ -29,6 +29,11 @@ MEMBER = {"SF": SF.IN_FORMATION}
 ANSWERS = frozenset({S.ANSWER_B, S.ANSWER_C, S.ANSWER_D})
 ALL_MESSAGES = frozenset(S) - {S.NONE, S.SWITCH_ORDER}
 GONE = frozenset({S.SILENCE, S.LEAVE})  # a neighbour fell silent, or told it is leaving
+#: Mail no deferral keeps: notices and the dissolve wave act at once (section 11).
+UNDEFERRED = GONE | {S.DISSOLVE, S.DEPART}
+#: Heal mail that a newcomer cannot act on: it gives up and meets the formation again.
+NOT_FOR_NEWCOMERS = frozenset({S.DISSOLVE, S.CLOSE, S.CROWN, S.CENSUS})
+FLOOD = ((S.DISSOLVE, "flood_left"), (S.DISSOLVE, "flood_right"), (S.DISSOLVE, "flood_busy"))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -53,13 +58,14 @@ class Rule:
 # fmt: off
 TABLE: tuple[Rule, ...] = (
     # --- Deferral: mail that must wait (added; docs/protocol.md "Concurrency control") ----
-    Rule(label="x1", signal=ALL_MESSAGES - ANSWERS - {S.DISCOVERED}, when={"SF": SF.FREE},
+    Rule(label="x1", signal=ALL_MESSAGES - ANSWERS - {S.DISCOVERED} - UNDEFERRED
+         - NOT_FOR_NEWCOMERS, when={"SF": SF.FREE},
          actions=("DEFER",),
          source="added: a newcomer keeps mail that reaches it before its place is settled"),
-    Rule(label="x2", signal=ALL_MESSAGES - {S.LINK}, when=MEMBER, conds=("pending",),
+    Rule(label="x2", signal=ALL_MESSAGES - {S.LINK} - UNDEFERRED, when=MEMBER, conds=("pending",),
          actions=("DEFER",),
          source="added: a member leaving a column waits for its new outer neighbour's address"),
-    Rule(label="x3", signal=ALL_MESSAGES - {S.SPLIT_ACK}, when=MEMBER,
+    Rule(label="x3", signal=ALL_MESSAGES - {S.SPLIT_ACK} - UNDEFERRED, when=MEMBER,
          conds=("busy", "!from_join_nb"), actions=("DEFER",),
          source="added: a member splicing a newcomer in holds mail from its inner side"),
     Rule(label="x4", signal=S.REQUEST_INFO, when=MEMBER, conds=("held",), actions=("DEFER",),
@@ -257,6 +263,24 @@ TABLE: tuple[Rule, ...] = (
     Rule(label="x19", signal=S.LINK, when=MEMBER, conds=("pending",), actions=("LINK",),
          source="added: leaving a column, learn the new outer neighbour's address"),
     # --- Failures, graceful leave and heal (added; docs/protocol.md section 11) -----------
+    # --- Faults at any moment (added; docs/protocol.md section 11): where the local heal
+    # cannot be trusted, the survivors dissolve and meet the formation again ----------------
+    Rule(label="x36", signal=GONE | NOT_FOR_NEWCOMERS, when={"SF": SF.FREE}, actions=("GIVE_UP",),
+         source="added: a newcomer whose member fell silent or dissolved gives up and rejoins"),
+    Rule(label="x37", signal=GONE, when=MEMBER, conds=("concerns_gone", "!clean_gone"),
+         actions=("DISSOLVE",), outputs=FLOOD,
+         source="added: a member gone mid-operation (or mail lost to it): dissolve the piece"),
+    Rule(label="x38", signal=S.DISSOLVE, when=MEMBER, actions=("DISSOLVE",), outputs=FLOOD,
+         source="added: pass the dissolve wave on, then become a free agent that rejoins"),
+    Rule(label="x39", signal=S.DEPART, when=MEMBER, conds=("!clean_leave",),
+         actions=("DISSOLVE",), outputs=FLOOD,
+         source="added: a member leaving mid-operation dissolves its piece as it goes"),
+    Rule(label="x40", signal=S.CLOSE, when=FOLLOWER, conds=("!close_fits",),
+         actions=("DISSOLVE",), outputs=FLOOD,
+         source="added: a Close that does not fit this member's state or slot dissolves"),
+    Rule(label="x41", signal=S.CROWN, when=FOLLOWER, conds=("!crown_fits",),
+         actions=("DISSOLVE",), outputs=FLOOD,
+         source="added: a Crown this member does not await dissolves it"),
     Rule(label="x20", signal=S.DEPART, when=MEMBER, actions=("DEPART",), updates={"SF": SF.FREE},
          outputs=((S.LEAVE, "was_left"), (S.LEAVE, "was_right")),
          source="added: a member leaves gracefully and tells both neighbours who is beyond it"),
@@ -269,6 +293,7 @@ TABLE: tuple[Rule, ...] = (
          actions=("BRIDGE", "LOST"), outputs=((S.CLOSE, "bridge"), (S.LOST, "inward")),
          source="added: the outer neighbour is gone: relink past it, close the gap, tell leader"),
     Rule(label="x24", signal=GONE, when={**FOLLOWER, "RN": RN.FOLLOWER}, conds=("gone_inward",),
+         actions=("AWAIT:inner",),
          source="added: the inner neighbour is gone: the member ahead of the gap heals it"),
     Rule(label="x25", signal=GONE, when={**FOLLOWER_RIGHT, "RN": RN.LEADER},
          actions=("SHIFT_IN", "TAKE_OVER"), updates={"R": R.LEADER},
@@ -284,9 +309,9 @@ TABLE: tuple[Rule, ...] = (
              "added: the leader is gone and had no right follower: its left follower takes over"
          )),
     Rule(label="x27", signal=GONE, when={**FOLLOWER_LEFT, "RN": RN.LEADER},
-         conds=("gone_had_right",),
+         conds=("gone_had_right",), actions=("AWAIT:right",),
          source="added: the leader is gone: its left follower waits for the right one's Crown"),
-    Rule(label="x28", signal=S.CROWN, when=FOLLOWER, actions=("LINK_IN",),
+    Rule(label="x28", signal=S.CROWN, when=FOLLOWER, actions=("LINK_IN", "EPOCH"),
          updates={"RN": RN.LEADER},
          source="added: the other first follower links to the new leader"),
     Rule(label="x29", signal=S.CLOSE, when=FOLLOWER, conds=("from_leader",),
@@ -300,11 +325,12 @@ TABLE: tuple[Rule, ...] = (
          source="added: a lost member's count travels towards the leader"),
     Rule(label="x32", signal=S.LOST, when=LEADER, actions=("DISCOUNT",),
          source="added: the leader discounts a lost member (a balance follows if needed)"),
-    Rule(label="x33", signal=S.CENSUS, when=FOLLOWER, conds=("has_outward",), actions=("C++",),
+    Rule(label="x33", signal=S.CENSUS, when=FOLLOWER, conds=("has_outward",),
+         actions=("C++", "EPOCH"),
          outputs=((S.CENSUS, "outward"),),
          source="added: a new leader's census counts the members of one side"),
     Rule(label="x34", signal=S.CENSUS, when=FOLLOWER, conds=("!has_outward",),
-         actions=("C++", "CENSUS_END"), outputs=((S.CENSUS_REPLY, "taker"),),
+         actions=("C++", "EPOCH", "CENSUS_END"), outputs=((S.CENSUS_REPLY, "taker"),),
          source="added: the end member answers the census to the new leader"),
     Rule(label="x35", signal=S.CENSUS_REPLY, when=LEADER, actions=("TALLY",),
          source="added: the new leader learns a side's count (a balance follows if needed)"),

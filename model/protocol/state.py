@@ -105,6 +105,8 @@ class Signal(StrEnum):
     CROWN = "Crown"
     CENSUS = "Census"
     CENSUS_REPLY = "Census-reply"
+    # Added by this model (docs/protocol.md section 11, "Faults at any moment")
+    DISSOLVE = "Dissolve"
 
 
 #: Signals that are environment inputs rather than messages between agents (never counted).

@@ -115,7 +115,8 @@ def _sides_and_joins(
         found.append(f"5: agents {free} never joined")
     metrics = snapshot.get("metrics", {})
     joins = metrics.get("joins")
-    lost = metrics.get("failures", 0) + metrics.get("leaves", 0)
+    lost = metrics.get("failures", 0) + metrics.get("leaves", 0) - metrics.get("free_failures", 0)
+    lost += metrics.get("dissolved", 0) - metrics.get("reseeds", 0)  # (section 11)
     if joins is not None and joins - lost != len(members) - 1:
         found.append(f"5: {joins} joins and {lost} departures recorded for {len(members)} members")
     return found
