@@ -396,6 +396,8 @@ class FormationModel(Model):
             return
         if receiver.dead and sender is not None and sender.unique_id in receiver.dead:
             return
+        if message.signal is Signal.LEAVE:
+            self.failures.check_link(sender, receiver)  # mail still on its way to the leaver
         self.controller.deliver(message)
 
     def after_batch(self) -> None:

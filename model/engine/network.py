@@ -111,6 +111,9 @@ class Network:
         """Put a message in flight and count it."""
         now = time_of(self._model)
         message.sent_at = now
+        sender = message.sender
+        if sender is not None and sender.dead and message.receiver.unique_id in sender.dead:
+            sender.lost_to.add(message.receiver.unique_id)  # (it knows: sent into the void)
         if self._constant is not None and self.reliable is None:
             due = now + self._constant
         else:

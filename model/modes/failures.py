@@ -298,6 +298,13 @@ class Failures:
                 return False
         return True
 
+    def check_link(self, gone: FormationAgent, agent: FormationAgent) -> None:
+        """A Leave reaches a neighbour: mail it still has on the way to the leaver is lost."""
+        for msg, _ in self.model.network.in_flight():
+            if msg.sender is agent and msg.receiver is gone:
+                agent.lost_to.add(gone.unique_id)
+                return
+
     def _links_clean(self, agent: FormationAgent) -> bool:
         return all(
             self._link_clean(agent, n) for n in (agent.left_n, agent.right_n) if n is not None
@@ -379,7 +386,9 @@ class Failures:
         self.poll()
 
     def _dissolved(self, agent: FormationAgent, member: bool) -> None:
-        """An agent has left its piece (x36-x42): clear its state; it will meet the formation."""
+        """An agent has left its piece (x36-x41): clear its state; it will meet the formation."""
+        if agent.idle:
+            return
         agent.sync_position()
         agent.offset, agent.world_pos = None, agent.position.copy()
         agent.SF = Status.FREE

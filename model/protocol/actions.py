@@ -564,7 +564,6 @@ def act_take_over(ctx: Context) -> None:
                 c=0, side=side, address=agent, epoch=agent.epoch + 1
             )
     agent.epoch += 1
-    ctx.payload_for["crown"].epoch = agent.epoch
     set_counts(agent, 0)
     ctx.ledger.note_takeover(agent)
 
@@ -723,5 +722,11 @@ PREDICATES: dict[str, Predicate] = {
         and agent.neighbour(agent.inward_side).unique_id not in agent.lost_to
         and fits_behind(agent, msg.payload)
     ),
-    "crown_fits": lambda agent, msg: agent.steady and agent.awaits is msg.sender,
+    "saw_fault": lambda agent, msg: bool(agent.dead or agent.lost_to),
+    "crown_fits": lambda agent, msg: (
+        agent.steady
+        and agent.awaits is msg.sender
+        and agent.neighbour(agent.inward_side) is not None
+        and agent.neighbour(agent.inward_side).unique_id not in agent.lost_to
+    ),
 }

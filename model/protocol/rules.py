@@ -311,7 +311,7 @@ TABLE: tuple[Rule, ...] = (
     Rule(label="x27", signal=GONE, when={**FOLLOWER_LEFT, "RN": RN.LEADER},
          conds=("gone_had_right",), actions=("AWAIT:right",),
          source="added: the leader is gone: its left follower waits for the right one's Crown"),
-    Rule(label="x28", signal=S.CROWN, when=FOLLOWER, actions=("LINK_IN", "EPOCH"),
+    Rule(label="x28", signal=S.CROWN, when=FOLLOWER, actions=("LINK_IN",),
          updates={"RN": RN.LEADER},
          source="added: the other first follower links to the new leader"),
     Rule(label="x29", signal=S.CLOSE, when=FOLLOWER, conds=("from_leader",),
@@ -334,6 +334,10 @@ TABLE: tuple[Rule, ...] = (
          source="added: the end member answers the census to the new leader"),
     Rule(label="x35", signal=S.CENSUS_REPLY, when=LEADER, actions=("TALLY",),
          source="added: the new leader learns a side's count (a balance follows if needed)"),
+    # --- Last: mail no row takes, at a member that has seen a fault: dissolve (section 11) ---
+    Rule(label="x42", signal=ALL_MESSAGES, when=MEMBER, conds=("saw_fault",),
+         actions=("DISSOLVE",), outputs=FLOOD,
+         source="added: after a fault, mail that fits no row means a stale view: dissolve"),
 )
 # fmt: on
 
