@@ -398,6 +398,7 @@ class FormationModel(Model):
             return
         if message.signal is Signal.LEAVE:
             self.failures.check_link(sender, receiver)  # mail still on its way to the leaver
+            receiver.dead.add(sender.unique_id)  # it knows the leaver is gone
         self.controller.deliver(message)
 
     def after_batch(self) -> None:

@@ -146,6 +146,8 @@ class Failures:
     def rejoin(self, agent: FormationAgent) -> None:
         """An agent that left meets the formation again: it is a newcomer like any other."""
         self.gone.pop(agent.unique_id, None)
+        for other in self.model.agents:  # (its old neighbours took it for gone)
+            other.dead.discard(agent.unique_id)
 
     # --- when a departure may happen ----------------------------------------------------
     def _settled(self) -> bool:
@@ -399,6 +401,7 @@ class Failures:
             Balance.BALANCED,
         )
         agent.left_n = agent.right_n = agent.busy_with = agent.awaits = agent.meeting = None
+        agent.link_from = None
         agent.left_count = agent.right_count = 0
         agent.held = agent.switching = False
         agent.awaiting.clear()
@@ -425,6 +428,9 @@ class Failures:
         model = self.model
         if not self.pool or not model.network.idle:
             return
+        kept = {id(m.sender) for a in model.agents if not self.is_gone(a) for m in a.deferred}
+        if any(id(agent) in kept for agent in self.pool):
+            return  # a member still keeps its old request: it must drop it first (x37, x42)
         if not model.members:
             seed = self.pool.pop(0)
             seed.idle = False
@@ -537,6 +543,8 @@ class Failures:
 def _relied_on(agent: FormationAgent) -> tuple[FormationAgent, ...]:
     """The agents whose beacons this one listens to: neighbours, the awaited, the one met."""
     others = [agent.left_n, agent.right_n, agent.busy_with, agent.awaits]
+    if agent.pending_side is not None:
+        others.append(agent.link_from)
     if agent.SF is Status.FREE:
         others.append(agent.meeting)
     return tuple(o for o in others if o is not None)

@@ -406,6 +406,7 @@ def act_unzip_leader(ctx: Context) -> None:
     agent.left_n = first
     agent.right_n = None
     agent.pending_side = RIGHT if first is not None else None
+    agent.link_from = first
     set_counts(agent, 1 if agent.B is Balance.SEMI_BALANCED else 0)
 
 
@@ -424,6 +425,7 @@ def act_unzip(ctx: Context) -> None:
     agent.set_neighbour(agent.inward_side, inward)
     agent.set_neighbour(agent.outward_side, None)
     agent.pending_side = agent.outward_side if old_next is not None else None
+    agent.link_from = old_next  # the wave goes on there; the Link comes back from that way
     ctx.targets["next"] = old_next
     ctx.out.address = ctx.msg.sender
     ctx.targets["two_ahead"] = inward if pay.c >= 2 else None
@@ -437,6 +439,7 @@ def act_link(ctx: Context) -> None:
     agent = ctx.agent
     agent.set_neighbour(agent.pending_side, ctx.msg.payload.address)
     agent.pending_side = None
+    agent.link_from = None
 
 
 # --- failures, graceful leave and heal (docs/protocol.md section 11) -------------------------
@@ -453,6 +456,8 @@ def act_discount(ctx: Context) -> None:
     """The leader counts a member lost on one side (a column keeps only the parity)."""
     agent, msg = ctx.agent, ctx.msg
     side = msg.payload.side if msg.signal is Signal.LOST else agent.side_of(msg.sender)
+    if msg.signal is Signal.LOST and msg.payload.epoch < agent.epoch:
+        return  # lost before this leader's census passed: the census did not count it
     if agent.F is Formation.COLUMN:
         set_counts(agent, 0 if agent.B is Balance.SEMI_BALANCED else 1)
     else:
@@ -474,7 +479,7 @@ def act_bridge(ctx: Context) -> None:
 
 def act_lost(ctx: Context) -> None:
     """Name the side that lost a member for the Lost sent inwards."""
-    ctx.payload_for["inward"] = Payload(side=str(ctx.agent.A))
+    ctx.payload_for["inward"] = Payload(side=str(ctx.agent.A), epoch=ctx.agent.epoch)
 
 
 def act_shift_in(ctx: Context) -> None:
@@ -705,6 +710,7 @@ PREDICATES: dict[str, Predicate] = {
     "from_leader": lambda agent, msg: msg.payload.c == 0,
     "concerns_gone": lambda agent, msg: (
         agent.side_of(msg.sender) is not None
+        or agent.pending_side is not None  # its Link may have been due from the gone one
         or agent.busy_with is msg.sender
         or agent.awaits is msg.sender
     ),

@@ -67,6 +67,7 @@ class FormationAgent(ContinuousSpaceAgent):
         # Faults at any moment (docs/protocol.md section 11).
         self.meeting: FormationAgent | None = None  # a newcomer: the member it met
         self.awaits: FormationAgent | None = None  # the member whose Close or Crown it awaits
+        self.link_from: FormationAgent | None = None  # pending: where its Link comes from
         self.lost_to: set[int] = set()  # ids its mail never reached (their beacons said so)
         self.dead: set[int] = set()  # ids it took for failed: their late mail is dropped
         self.epoch = 0  # the last leader census seen: joins before it are counted by it

@@ -124,6 +124,8 @@ class Controller:
             before = _blocking(agent)
             batch, agent.deferred = agent.deferred, []
             for msg in batch:
+                if agent.idle:
+                    return  # it dissolved: the rest of its mail is dropped (section 11)
                 self.fire(agent, msg)
             if _blocking(agent) == before:
                 return
