@@ -443,8 +443,24 @@ class FormationModel(Model):
         if agent not in self.members:
             who = getattr(agent, "unique_id", agent)
             raise ValueError(f"member_departs(agent {who!r}): expected a member of the formation")
+        if len(self.members) < 2:
+            raise ValueError("member_departs: the formation's last member cannot leave")
         self._called_at()
         self.failures.request("leave", agent)
+
+    def member_fails(self, agent: FormationAgent) -> None:
+        """This member (or newcomer still negotiating) stops now, whatever it was relaying."""
+        known = isinstance(agent, FormationAgent) and not self.failures.is_gone(agent)
+        negotiating = known and agent.SF is Status.FREE and agent.meeting is not None
+        if not known or (agent not in self.members and not negotiating):
+            who = getattr(agent, "unique_id", agent)
+            raise ValueError(
+                f"member_fails(agent {who!r}): expected a member or a newcomer negotiating"
+            )
+        if agent in self.members and len(self.members) < 2:
+            raise ValueError("member_fails: the formation's last member cannot fail")
+        self._called_at()
+        self.failures.request("fail", agent)
 
     def order_switch(self, formation: str) -> None:
         """Tell the leader now to switch to another formation (runs on at the next step)."""

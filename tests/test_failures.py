@@ -281,14 +281,7 @@ def failure_scenarios(draw):
     }
 
 
-# derandomize: the same 150 drawn runs on every CI run (a residual 4 in 1,500 of a wider random
-# search still end invalid: docs/protocol.md section 11, "What is not yet guaranteed")
-@settings(
-    max_examples=150,
-    deadline=None,
-    suppress_health_check=[HealthCheck.too_slow],
-    derandomize=True,
-)
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenario=failure_scenarios(), seed=st.integers(0, 2**31 - 1))
 def test_random_failures_and_leaves_at_any_time_with_loss_still_end_valid(scenario, seed):
     snap = valid(FormationModel(rng=seed, **scenario))
