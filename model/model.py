@@ -156,6 +156,11 @@ class FormationModel(Model):
 
         if p.fail_at not in FAIL_AT:
             raise ValueError(f"fail_at {p.fail_at!r}: expected one of {', '.join(FAIL_AT)}")
+        if p.fail_at == "assembly" and p.protocol != "thesis":
+            raise ValueError(
+                f"fail_at 'assembly' with protocol {p.protocol!r}: the baselines take "
+                "failures at rest only"
+            )
         if p.fail_at == "assembly" and p.mode == "spatial":
             raise ValueError(
                 "fail_at 'assembly' with mode 'spatial': spatial mode's failures strike at rest"
@@ -730,6 +735,9 @@ class FormationModel(Model):
         }
         snap["joins"] = joins
         snap["heals"] = [dict(h) for h in self.failures.heals]
+        partition = self.failures.partition()
+        if partition is not None:  # never silently two formations (section 11)
+            snap["partition"] = partition
         if not snap["at_rest"]:  # why not, in one line (docs/protocol.md section 8)
             snap["not_at_rest"] = self.unrest()
         if self.spatial is not None and self.spatial.p.obstacles:

@@ -1,11 +1,13 @@
-"""Failures and graceful leaves: when they happen, beacon timeouts, and the account of each heal.
+"""Failures and graceful leaves: when they strike, beacon timeouts, and the account of each heal.
 
-A failure or leave is requested by a scenario event, by the generated ``failures`` /
-``leaves`` options or by ``FormationModel.member_departs``; it takes effect at the first moment
-the formation is at rest with at least two members and no other heal open. A failed member stops
-at once; its neighbours notice at the first missed beacon deadline and fire the heal rows
-(``model/protocol/rules.py``, x21-x35). A leaving member fires its own row (x20) and tells
-them. The heal is closed, its time and validity recorded, when the formation is at rest again.
+A failure or leave comes from a scenario event, ``member_fails`` / ``member_departs``, or the
+generated ``failures`` / ``leaves`` (``fail_at``): it strikes at its time, whatever is in
+flight, except the generated ones with ``fail_at="rest"``, which wait for the assembled
+formation to be at rest. A failed member stops at once; every agent relying on it notices at
+the first missed beacon deadline and fires the heal rows (``model/protocol/rules.py``: the
+local heal x21-x35 where nothing was half done or lost, else the dissolve rows x36-x42). A
+leaving member fires its own row (x20, or x39). Dissolved agents meet the formation again here
+(``_rejoin``). The heals are closed, their time and validity recorded, at the next rest.
 """
 
 from __future__ import annotations
@@ -520,24 +522,49 @@ class Failures:
         }
 
     def partitions(self) -> int:
-        """How many separate chains the members form (0 when they form one, or none)."""
+        """How many separate chains the members form at rest (0: one, none, or not at rest)."""
+        if not self.model.at_rest():
+            return 0  # (a splice splits the chain for a moment: only rest is judged)
+        pieces = self.pieces()
+        return len(pieces) if len(pieces) > 1 else 0
+
+    def pieces(self) -> list[list[int]]:
+        """The members' chains: the ids linked to each other, piece by piece."""
         members = self.model.members
+        inside = {id(m) for m in members}
         seen: set[int] = set()
-        pieces = 0
+        found = []
         for start in members:
             if id(start) in seen:
                 continue
-            pieces += 1
-            stack = [start]
+            piece, stack = [], [start]
             while stack:
                 agent = stack.pop()
                 if id(agent) in seen:
                     continue
                 seen.add(id(agent))
+                piece.append(agent.unique_id)
                 stack += [
-                    n for n in (agent.left_n, agent.right_n) if n is not None and n in members
+                    n for n in (agent.left_n, agent.right_n) if n is not None and id(n) in inside
                 ]
-        return pieces if pieces > 1 else 0
+            found.append(sorted(piece))
+        return found
+
+    def partition(self) -> dict[str, Any] | None:
+        """Which pieces the members fell into at rest and why, when they are not one chain."""
+        if not self.model.at_rest():
+            return None
+        pieces = self.pieces()
+        if len(pieces) < 2:
+            return None
+        leaders = [a.unique_id for a in self.model.members if a.is_leader]
+        return {
+            "pieces": pieces,
+            "why": (
+                f"{len(pieces)} chains with no link between them (leaders {leaders}): no heal "
+                "row relinked them and none dissolved (docs/protocol.md section 11)"
+            ),
+        }
 
 
 def _relied_on(agent: FormationAgent) -> tuple[FormationAgent, ...]:
