@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 from matplotlib.figure import Figure
 
-from analysis import plots, table41
+from analysis import faults, plots, table41
 from analysis.figures import CAPTIONS, write_figures
 from analysis.fits import LEVEL
 from analysis.growth import QUANTITIES
@@ -26,6 +26,7 @@ from analysis.tables import Tables, compute
 from analysis.verdict import verdict
 
 TITLE = "Balance counts, leader reassignments and message complexity"
+FAULTS_TITLE = "Faults: healed, time to heal, messages and partitions"
 WINDOW_QUANTITIES = (
     "messages_total",
     "messages_per_agent",
@@ -209,7 +210,15 @@ def write_report(folder: str | Path, out: str | Path) -> Path:
     staging = Path(tempfile.mkdtemp(prefix=".report-", dir=_nearest_existing(out)))
     try:
         measured = table41.blocks(results, staging) if table41.applies(results) else []
-        blocks = build(table41.thesis_only(results) if measured else results, folder, staging)
+        rest = table41.thesis_only(results) if measured else results
+        faulty = faults.applies(results)
+        if faulty:  # (issue 17: the fault runs have a section of their own)
+            measured += faults.blocks(results)
+            rest = faults.fault_free(rest)
+        if faulty and rest.runs["n_agents"].nunique() < 2:  # no growth to fit: the section
+            blocks = [Block("h1", FAULTS_TITLE), Block("p", faults.describe(results, folder))]
+        else:
+            blocks = build(rest, folder, staging)
         blocks[2:2] = measured  # (issue 16: after the title and the description)
         (staging / "report.md").write_text(to_markdown(blocks), encoding="utf-8")
         (staging / "report.html").write_text(to_html(blocks), encoding="utf-8")

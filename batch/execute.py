@@ -39,6 +39,11 @@ METRIC_COLUMNS = (
     "heals_valid",
     "resends",
     "acks",
+    # faults at any moment (issue 17): rejoins of dissolved pieces, and partitions reported
+    "dissolved",
+    "reseeds",
+    "rejoin_messages",
+    "partitions",
     # spatial mode (docs/protocol.md section 10); zero / null in scripted runs
     "avoidance_episodes",
     "recovery_error_max",
@@ -91,6 +96,18 @@ def cause_totals(model: FormationModel) -> dict[str, int]:
     return totals
 
 
+def heal_columns(heals: list[dict[str, Any]]) -> dict[str, Any]:
+    """Per-run columns from the snapshot's heal records: when each fault struck, how it healed."""
+    return {
+        "fault_time": heals[0]["time"] if heals else math.nan,
+        "heal_during": ";".join(str(h["during"]) for h in heals),
+        "repair": ";".join(str(h["repair"]) for h in heals),
+        "heals": len(heals),
+        "heals_local": sum(1 for h in heals if h["repair"] == "heal"),
+        "heals_reassembly": sum(1 for h in heals if h["repair"] == "reassembly"),
+    }
+
+
 def run_one(spec: RunSpec) -> dict[str, Any]:
     """Run one spec to rest: its runs row and join rows, or its error row. Never raises."""
     started = time.perf_counter()
@@ -125,6 +142,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
             "side_difference_max": max(worst[0], side_difference(snapshot)),
             "moves": float(getattr(model.controller, "moves", math.nan)),  # baselines only
             **cause_totals(model),
+            **heal_columns(snapshot["heals"]),
             "final_formation": snapshot["formation"],
             "end_time": snapshot["time"],
             "at_rest": snapshot["at_rest"],

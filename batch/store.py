@@ -35,6 +35,7 @@ FLOAT_COLUMNS = (
     "wall_time",
     "heal_time",
     "heal_time_max",
+    "fault_time",
 )
 
 

@@ -13,7 +13,8 @@ arrival = ["random", "leader"]
 switches = [[], ["line@200", "wedge@400"]]   # switch scripts: a list of scripts
 
 [seeds_by.arrival]          # optional: these values run with their own seeds instead
-leader = 1                  # (a policy that draws no random number needs one seed)
+leader = 1                  # (a policy that draws no random number needs one seed; a
+                            # whole number is keyed as a string: [seeds_by.n_agents] "256" = 1)
 
 [[exclude]]                 # optional: grid points left out, each table a pattern: a point
 protocol = "templates"      # matching every key is dropped (a list of names: any of them;
@@ -54,7 +55,7 @@ PARAMETER_KEYS = tuple(DEFAULTS)
 LATER_KEYWORDS = (
     *("loss", "beacon_period", "beacon_timeout", "failures", "leaves", "fail_target"),
     *("mode", "searching_velocity", "beacon_range", "workspace", "contact_range"),
-    *("obstacles", "recovery_timeout", "engine", "protocol"),
+    *("obstacles", "recovery_timeout", "engine", "protocol", "fail_at"),
 )
 
 
@@ -134,9 +135,9 @@ class Sweep:
     def seeds_of(self, params: Mapping[str, Any]) -> tuple[int, ...]:
         """The seeds of one grid point: its seeds_by entry if it has one, else the seeds."""
         chosen = {
-            (key, params[key]): by[params[key]]
+            (key, str(params[key])): by[str(params[key])]
             for key, by in self.seeds_by.items()
-            if isinstance(params[key], str) and params[key] in by
+            if _keyable(params[key]) and str(params[key]) in by
         }
         if len(set(chosen.values())) > 1:
             named = " and ".join(f"seeds_by.{k}.{v}" for k, v in chosen)
@@ -299,16 +300,23 @@ def _parse_seeds_by(
             )
         if not isinstance(table, dict):
             raise ValueError(f"{where} {table!r}: expected a table of VALUE = seeds")
-        names = [v for v in grid.get(key, [DEFAULTS[key]]) if isinstance(v, str)]
+        names = [str(v) for v in grid.get(key, [DEFAULTS[key]]) if _keyable(v)]
         out[key] = {}
         for item, seeds in table.items():
             if item not in names:
-                allowed = ", ".join(names) or "none (only values that are names can be keyed)"
+                allowed = ", ".join(names) or (
+                    "none (only values that are names or whole numbers can be keyed)"
+                )
                 raise ValueError(
                     f"{where}: {item!r} is not a value of {key} in this sweep; allowed: {allowed}"
                 )
             out[key][item] = _parse_seeds(seeds, f"{where}.{item}")
     return out
+
+
+def _keyable(value: Any) -> bool:
+    """Whether a parameter value can key a seeds_by table: a name or a whole number."""
+    return isinstance(value, str) or (isinstance(value, int) and not isinstance(value, bool))
 
 
 def _check_value_pair(formation: str, script: tuple[str, ...], where: str) -> None:

@@ -305,6 +305,17 @@ def test_seeds_by_gives_the_named_values_their_own_seeds():
     assert sorted(s for a, n, s in runs if a == "random" and n == 4) == [0, 1, 2]
 
 
+def test_seeds_by_a_size_gives_that_size_its_own_seeds():
+    text = SEEDS_BY.replace('arrival = ["random", "leader"]', 'arrival = "random"')
+    text = text.replace("[seeds_by.arrival]\nleader = [7]", '[seeds_by.n_agents]\n"6" = 1')
+    runs = [(r.kwargs["n_agents"], r.seed) for r in parse_sweep(text).runs()]
+    assert sorted(runs) == [(4, 0), (4, 1), (4, 2), (6, 0)]
+    with pytest.raises(
+        ValueError, match="'5' is not a value of n_agents in this sweep; allowed: 4, 6"
+    ):
+        parse_sweep(text.replace('"6" = 1', '"5" = 1'))
+
+
 def test_costliest_runs_come_first_and_the_order_changes_no_result(tmp_path):
     sweep = parse_sweep(SEEDS_BY.replace("[4, 6]", "[3, 9, 5]"))
     sizes = [r.kwargs["n_agents"] for r in sweep.runs()]
@@ -442,7 +453,9 @@ def test_the_runs_table_keeps_the_switch_script_and_counts_the_switches_apart(tm
 def test_the_policies_a_shipped_sweep_runs_once_give_the_same_run_with_every_seed():
     for path in sorted(SHIPPED.glob("*.toml")):
         sweep = load_sweep(path)
-        if not sweep.seeds_by:
+        # (seeds_by on a size gives long runs fewer seeds: a cost, not a policy without chance)
+        policies = {k: v for k, v in sweep.seeds_by.items() if k != "n_agents"}
+        if not policies:
             continue
         small = [n for n in sweep.grid["n_agents"] if n <= 16] or [8]
         wide = dataclasses.replace(
@@ -451,7 +464,7 @@ def test_the_policies_a_shipped_sweep_runs_once_give_the_same_run_with_every_see
         once = [
             spec
             for spec in wide.runs()
-            if any(dict(spec.params)[k] in values for k, values in sweep.seeds_by.items())
+            if any(dict(spec.params)[k] in values for k, values in policies.items())
         ]
         assert once, path.name
         rows = pd.DataFrame([run_one(spec)["run"] for spec in once])
