@@ -146,6 +146,8 @@ class Failures:
     def rejoin(self, agent: FormationAgent) -> None:
         """An agent that left meets the formation again: it is a newcomer like any other."""
         self.gone.pop(agent.unique_id, None)
+        for other in self.model.agents:  # (its old neighbours took it for gone)
+            other.dead.discard(agent.unique_id)
 
     # --- when a departure may happen ----------------------------------------------------
     def _settled(self) -> bool:
@@ -298,6 +300,13 @@ class Failures:
                 return False
         return True
 
+    def check_link(self, gone: FormationAgent, agent: FormationAgent) -> None:
+        """A Leave reaches a neighbour: mail it still has on the way to the leaver is lost."""
+        for msg, _ in self.model.network.in_flight():
+            if msg.sender is agent and msg.receiver is gone:
+                agent.lost_to.add(gone.unique_id)
+                return
+
     def _links_clean(self, agent: FormationAgent) -> bool:
         return all(
             self._link_clean(agent, n) for n in (agent.left_n, agent.right_n) if n is not None
@@ -379,7 +388,9 @@ class Failures:
         self.poll()
 
     def _dissolved(self, agent: FormationAgent, member: bool) -> None:
-        """An agent has left its piece (x36-x42): clear its state; it will meet the formation."""
+        """An agent has left its piece (x36-x41): clear its state; it will meet the formation."""
+        if agent.idle:
+            return
         agent.sync_position()
         agent.offset, agent.world_pos = None, agent.position.copy()
         agent.SF = Status.FREE
@@ -390,6 +401,7 @@ class Failures:
             Balance.BALANCED,
         )
         agent.left_n = agent.right_n = agent.busy_with = agent.awaits = agent.meeting = None
+        agent.link_from = None
         agent.left_count = agent.right_count = 0
         agent.held = agent.switching = False
         agent.awaiting.clear()
@@ -416,6 +428,9 @@ class Failures:
         model = self.model
         if not self.pool or not model.network.idle:
             return
+        kept = {id(m.sender) for a in model.agents if not self.is_gone(a) for m in a.deferred}
+        if any(id(agent) in kept for agent in self.pool):
+            return  # a member still keeps its old request: it must drop it first (x37, x42)
         if not model.members:
             seed = self.pool.pop(0)
             seed.idle = False
@@ -528,6 +543,8 @@ class Failures:
 def _relied_on(agent: FormationAgent) -> tuple[FormationAgent, ...]:
     """The agents whose beacons this one listens to: neighbours, the awaited, the one met."""
     others = [agent.left_n, agent.right_n, agent.busy_with, agent.awaits]
+    if agent.pending_side is not None:
+        others.append(agent.link_from)
     if agent.SF is Status.FREE:
         others.append(agent.meeting)
     return tuple(o for o in others if o is not None)
