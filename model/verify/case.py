@@ -20,7 +20,16 @@ from model.modes.script import (
 from model.protocol.state import Formation
 
 #: The keys a verify scenario file may hold (a run scenario's, plus the verify ones).
-VERIFY_KEYS = ("description", "formation", "base", "events", "delivery_order", "expect")
+VERIFY_KEYS = (
+    "description",
+    "formation",
+    "base",
+    "events",
+    "faults",
+    "delivery_order",
+    "expect",
+)
+MAX_FAULTS = 2  # faults per path the explorer injects at most (issue 17)
 
 
 @dataclass(frozen=True)
@@ -30,6 +39,7 @@ class Case:
     formation: Formation
     base: int = 1
     events: tuple[ScriptEvent, ...] = ()
+    faults: int = 0  # failures or leaves injected at any state, at most this many per path
 
     @property
     def groups(self) -> tuple[tuple[ScriptEvent, ...], ...]:
@@ -51,7 +61,8 @@ class Case:
         """A short readable name, e.g. ``wedge 2+[leader,R1] ->line``."""
         arrivals = [_selector_name(e.arrive) for e in self.events if e.arrive is not None]
         switches = [f" ->{e.switch}" for e in self.events if e.switch is not None]
-        return f"{self.formation} {self.base}+[{','.join(arrivals)}]{''.join(switches)}"
+        hurt = f" !{self.faults}" if self.faults else ""
+        return f"{self.formation} {self.base}+[{','.join(arrivals)}]{''.join(switches)}{hurt}"
 
     def to_json(self) -> dict[str, Any]:
         """The case as scenario keys (formation, base, events)."""
@@ -61,7 +72,11 @@ class Case:
                 events.append({"t": e.t, "arrive": _selector_json(e.arrive)})
             else:
                 events.append({"t": e.t, "switch": str(e.switch)})
-        return {"formation": str(self.formation), "base": self.base, "events": events}
+        out: dict[str, Any] = {"formation": str(self.formation), "base": self.base}
+        out["events"] = events
+        if self.faults:
+            out["faults"] = self.faults
+        return out
 
 
 def _selector_json(sel: Selector) -> Any:
@@ -72,10 +87,13 @@ def _selector_name(sel: Selector) -> str:
     return f"{sel.side[0].upper()}{sel.index}" if sel.name == "side" else sel.name
 
 
-def make_case(formation: Any, base: Any = 1, events: Sequence[Any] = ()) -> Case:
+def make_case(formation: Any, base: Any = 1, events: Sequence[Any] = (), faults: Any = 0) -> Case:
     """A case from scenario-like values, validated (ValueError naming the bad value)."""
     shape = parse_formation(formation)
     check_number(base, "base", minimum=1, integer=True)
+    check_number(faults, "faults", integer=True)
+    if faults > MAX_FAULTS:
+        raise ValueError(f"faults {faults!r}: expected at most {MAX_FAULTS} per path")
     parsed = parse_events(list(events))
     for e in parsed:
         if e.fail is not None or e.leave is not None:
@@ -83,7 +101,7 @@ def make_case(formation: Any, base: Any = 1, events: Sequence[Any] = ()) -> Case
     check_switch_sequence(shape, parsed)
     if not any(e.arrive is not None for e in parsed) and not any(e.switch for e in parsed):
         raise ValueError("events: nothing to explore; give at least one arrive or switch")
-    return Case(shape, int(base), tuple(parsed))
+    return Case(shape, int(base), tuple(parsed), int(faults))
 
 
 def parse_arrival(spec: str, where: str = "--arrive") -> dict[str, Any]:
@@ -119,7 +137,12 @@ def read_verify_scenario(path: Path) -> tuple[Case, dict[str, Any]]:
     if "events" not in data:
         raise ValueError(f"{where}: missing key 'events' (a list of arrive and switch events)")
     try:
-        case = make_case(data.get("formation", "wedge"), data.get("base", 1), data["events"])
+        case = make_case(
+            data.get("formation", "wedge"),
+            data.get("base", 1),
+            data["events"],
+            data.get("faults", 0),
+        )
     except ValueError as exc:
         raise ValueError(f"{where}: {exc}") from None
     return case, dict(data)

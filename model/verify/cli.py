@@ -9,7 +9,7 @@ from typing import Any
 
 from model.modes.script import FORMATIONS
 from model.verify import docs
-from model.verify.case import make_case, parse_arrival, read_verify_scenario
+from model.verify.case import MAX_FAULTS, make_case, parse_arrival, read_verify_scenario
 from model.verify.explore import explore
 from model.verify.properties import verdicts
 from model.verify.report import counterexamples, failed, summary
@@ -31,6 +31,13 @@ def add_parser(sub: Any) -> None:
         help="an arrival: leader, left_end, right_end, random, Lk or Rk (default t=0)",
     )
     p.add_argument("--switch", action="append", default=[], metavar="FORMATION@T")
+    p.add_argument(
+        "--faults",
+        type=int,
+        metavar="K",
+        help="also let a member or newcomer fail or leave at any state, at most K (1 or 2) "
+        "times per path (issue 17); with --sweep: the sweep of faults",
+    )
     p.add_argument("--plain", action="store_true", help="no sleep sets (every edge taken)")
     p.add_argument("--cross-check", action="store_true", help="run plain and reduced, compare")
     p.add_argument("--max-states", type=int, help="stop after this many states")
@@ -59,7 +66,10 @@ def _case(args: argparse.Namespace) -> Any:
             raise ValueError(
                 "--scenario cannot be used with --formation, --base, --arrive, --switch"
             )
-        return read_verify_scenario(args.scenario)[0]
+        case = read_verify_scenario(args.scenario)[0]
+        return (
+            case if args.faults is None else make_case(**{**case.to_json(), "faults": args.faults})
+        )
     events: list[dict[str, Any]] = [parse_arrival(a) for a in args.arrive]
     for spec in args.switch:
         name, sep, t = spec.partition("@")
@@ -69,7 +79,8 @@ def _case(args: argparse.Namespace) -> Any:
             events.append({"t": float(t), "switch": name})
         except ValueError:
             raise ValueError(f"--switch {spec!r}: time {t!r} is not a number") from None
-    return make_case(args.formation or "wedge", 1 if args.base is None else args.base, events)
+    base = 1 if args.base is None else args.base
+    return make_case(args.formation or "wedge", base, events, args.faults or 0)
 
 
 def check_folder(path: Path) -> None:
@@ -82,6 +93,10 @@ def check_folder(path: Path) -> None:
 
 
 def _check(args: argparse.Namespace) -> None:
+    if args.faults is not None and not 1 <= args.faults <= MAX_FAULTS:
+        raise ValueError(f"--faults {args.faults!r}: expected 1 to {MAX_FAULTS}")
+    if args.faults is not None and args.net is not None and args.sweep is None:
+        raise ValueError("--faults cannot be used with --net alone (the net has no faults)")
     for flag, value in (("--max-states", args.max_states), ("--time-limit", args.time_limit)):
         if value is not None and value <= 0:
             raise ValueError(f"{flag} {value!r}: expected a number > 0")
@@ -113,7 +128,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
         if args.sweep is None:
             return 0
     if args.sweep is not None:
-        record = docs.run_sweep(args.sweep, args.time_limit, progress)
+        record = docs.run_sweep(args.sweep, args.time_limit, progress, args.faults or 0)
         print(record.text_summary())
         if args.write_docs is not None:
             docs.write(args.write_docs, record)

@@ -78,8 +78,16 @@ def formation_of(snapshot: dict[str, Any]) -> tuple:
 
 
 def terminal_problems(world: World, snapshot: dict[str, Any]) -> list[str]:
-    """Every way a terminal state is not a valid formation at rest."""
+    """Every way a terminal state is not a valid formation at rest (after faults: of every
+    survivor, in one chain)."""
     problems = invariants.violations(snapshot)
+    if world.case.faults:
+        for a in snapshot["agents"]:
+            if a["role"] == "free":
+                problems.append(f"survivor {a['id']} is left out of the formation")
+        pieces = snapshot["metrics"]["partitions"]
+        if pieces:
+            problems.append(f"the members form {pieces} separate chains")
     leader = world.model.leader_agent
     if not leader.is_leader:
         problems.append(f"the model's leader {leader.unique_id} is not a leader")
@@ -246,8 +254,9 @@ class _Search:
             if only is None:
                 self.expanded.add(sid)
                 self.enabled_count[sid] = len(enabled)
-                if not enabled:
+                if world.quiescent():  # (faults may still strike from here: an edge each)
                     _check_terminal(world, sid, result)
+                if not enabled:
                     continue
                 asleep = self.sleep[sid]
                 choices = [t for t in enabled if relabel(t, labels) not in asleep]
@@ -260,6 +269,7 @@ class _Search:
     ) -> None:
         result, world = self.result, self.world
         names = {v: k for k, v in labels.items()}  # canonical label -> agent id here
+        faulty = bool(world.case.faults)
         first = True
         for transition in choices:
             here = relabel(transition, labels)
@@ -273,7 +283,15 @@ class _Search:
             self.explored[sid].add(here)
             try:
                 world.apply(transition)
-            except (ProtocolError, RecursionError, AttributeError, KeyError, TypeError) as exc:
+            except (
+                ProtocolError,
+                RecursionError,
+                AttributeError,
+                KeyError,
+                TypeError,
+                ValueError,
+                IndexError,
+            ) as exc:
                 result.failures.append(Failure(sid, transition, f"{type(exc).__name__}: {exc}"))
                 continue
             key, child_labels = world.labelled_key()
@@ -282,7 +300,7 @@ class _Search:
             child_sleep: frozenset = frozenset()
             if self.reduced:
                 child_sleep = frozenset(
-                    relabel(u, to_child) for u in covered if independent(u, here)
+                    relabel(u, to_child) for u in covered if independent(u, here, faulty)
                 )
             cid = self.ids.get(key)
             if cid is None:

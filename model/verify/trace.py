@@ -13,14 +13,28 @@ from model.verify.world import Transition, World
 
 
 def to_json(step: Transition) -> list[Any]:
-    """A transition as JSON: ["deliver", sender, receiver] or ["event", group, [members]]."""
-    if step[0] == "deliver":
-        return ["deliver", step[1], step[2]]
+    """A transition as JSON: ["deliver", sender, receiver], ["event", group, [members]],
+    ["fault", "fail" or "leave", agent] or ["timer", [members]]."""
+    if step[0] in ("deliver", "fault"):
+        return list(step)
+    if step[0] == "timer":
+        return ["timer", list(step[1])]
     return ["event", step[1], list(step[2])]
+
+
+def _ids(value: Any) -> bool:
+    return isinstance(value, list) and all(
+        isinstance(x, int) and not isinstance(x, bool) for x in value
+    )
 
 
 def from_json(step: Any, where: str) -> Transition:
     """A transition from its JSON form (ValueError naming the bad step)."""
+    if isinstance(step, list) and len(step) == 2 and step[0] == "timer" and _ids(step[1]):
+        return ("timer", tuple(step[1]))
+    fault = isinstance(step, list) and len(step) == 3 and step[0] == "fault"
+    if fault and step[1] in ("fail", "leave") and _ids(step[2:]):
+        return ("fault", step[1], step[2])
     ok = isinstance(step, list) and len(step) == 3 and step[0] in ("deliver", "event")
     if ok and step[0] == "deliver":
         ok = all(isinstance(x, int) and not isinstance(x, bool) for x in step[1:])
@@ -31,7 +45,8 @@ def from_json(step: Any, where: str) -> Transition:
         if ok:
             return ("event", step[1], tuple(step[2]))
     raise ValueError(
-        f'{where} {step!r}: expected ["deliver", sender, receiver] or ["event", group, []]'
+        f'{where} {step!r}: expected ["deliver", sender, receiver], ["event", group, []], '
+        '["fault", "fail"|"leave", agent] or ["timer", []]'
     )
 
 
@@ -43,7 +58,8 @@ def describe(case: Case, steps: list[Transition], last: Transition | None = None
         lines.append(f"{k:3d}. " + "; ".join(world.apply(step)))
     if last is not None:
         head = world.network.links.get((last[1], last[2]), ())
-        what = f"deliver {head[0].signal} {last[1]}->{last[2]}" if head else str(last)
+        deliver = head and last[0] == "deliver"
+        what = f"deliver {head[0].signal} {last[1]}->{last[2]}" if deliver else str(last)
         lines.append(f"{len(steps) + 1:3d}. {what}  <- fails here")
     return lines
 

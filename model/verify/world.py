@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import hashlib
+import math
 from collections import Counter, defaultdict, deque
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from itertools import product
 from typing import Any
@@ -50,8 +51,12 @@ LEDGER_FIELDS = (
 TIMELINE_FIELDS = ("ordered_formation",)
 BASE_INTERVAL = 20.0  # the base formation's joins, one at a time, well apart
 
-#: A transition: ("deliver", sender id, receiver id) or ("event", group, chosen member ids).
+#: A transition: ("deliver", sender id, receiver id), ("event", group, chosen member ids),
+#: ("fault", "fail" or "leave", agent id) or ("timer", chosen member ids): the next timed
+#: event the model scheduled (a beacon deadline or instant), with the members its rejoins meet.
 Transition = tuple
+#: Agent fields holding sets of agent ids (encoded as canonical labels).
+ID_SETS = ("lost_to", "dead")
 
 
 class FifoNetwork(Network):
@@ -109,6 +114,33 @@ class Saved:
     links: dict[tuple[int, int], tuple[Message, ...]]
     tallies: tuple
     next_group: int
+    faults: dict[str, Any] | None = None  # the failures' account, the timers, the clock
+
+
+class Chooser:
+    """Stands in for the model's rng: each ``integers(n)`` (a random member) is a given choice.
+
+    ``choices`` are member ids, used in turn (the first member once they run out); ``asked``
+    notes the members offered at each draw, so that a trial run lists every choice.
+    """
+
+    def __init__(self, model: FormationModel) -> None:
+        self.model = model
+        self.choices: tuple[int, ...] = ()
+        self.asked: list[tuple[int, ...]] = []
+
+    def integers(self, n: int) -> int:
+        """The index, among the members, of the next chosen member."""
+        ids = tuple(a.unique_id for a in self.model.members)
+        k = len(self.asked)
+        self.asked.append(ids)
+        if k < len(self.choices) and self.choices[k] in ids:
+            return ids.index(self.choices[k])
+        return 0
+
+    def uniform(self, low: float, high: float) -> float:
+        """A spawn angle (unused: the explorer's newcomers discover their member directly)."""
+        return low
 
 
 def base_model(case: Case) -> FormationModel:
@@ -139,6 +171,20 @@ class World:
         self.by_id = {a.unique_id: a for a in self.agents}
         self.fields = tuple(k for k in vars(self.agents[0]) if k not in NOT_STATE)
         self.next_group = 0
+        # Faults (issue 17): the model's timed events are kept here, run as transitions.
+        self.faults_used = 0
+        self.timers: list[tuple[float, int, Callable[[], None]]] = []
+        self._timer_ids = 0
+        self.chooser = Chooser(model)
+        if case.faults:
+            model.schedule_event = self._schedule  # type: ignore[method-assign]
+            model.rng = self.chooser
+
+    def _schedule(self, function: Callable[[], None], *, at: float, **_: Any) -> None:
+        """The model's schedule_event: the event waits here for its transition."""
+        self._timer_ids += 1
+        self.timers.append((float(at), self._timer_ids, function))
+        self.timers.sort(key=lambda e: e[:2])
 
     # --- saving and restoring ------------------------------------------------------------
     def save(self) -> Saved:
@@ -160,7 +206,53 @@ class World:
                 dict(model.controller.fired_counts),
             ),
             next_group=self.next_group,
+            faults=self._save_faults() if self.case.faults else None,
         )
+
+    def _save_faults(self) -> dict[str, Any]:
+        f = self.model.failures
+        heals = [dict(h) for h in f.heals]
+        return {
+            "used": self.faults_used,
+            "timers": list(self.timers),
+            "time": self.model.time,
+            "running": self.model.running,
+            "last_run": self.model.timeline.last_run,
+            "requests": list(f.requests),
+            "gone": dict(f.gone),
+            "last_beacon": dict(f.last_beacon),
+            "heals": heals,
+            "open": [_index_of(f.heals, r) for r in f._open],
+            "counts": dict(f.counts),
+            "numbers": (f.free_failures, f.dissolved, f.reseeds),
+            "rejoins": set(f.rejoins),
+            "pool": list(f.pool),
+            "notices": list(f._notices),
+            "check": f._check_scheduled,
+            "watch": f._watch_at,
+            "told": {k: set(v) for k, v in f._told.items()},
+        }
+
+    def _restore_faults(self, saved: dict[str, Any]) -> None:
+        f, model = self.model.failures, self.model
+        self.faults_used = saved["used"]
+        self.timers = list(saved["timers"])
+        model.time = saved["time"]
+        model.running = saved["running"]
+        model.timeline.last_run = saved["last_run"]
+        f.requests = deque(saved["requests"])
+        f.gone = dict(saved["gone"])
+        f.last_beacon = dict(saved["last_beacon"])
+        f.heals = [dict(h) for h in saved["heals"]]
+        f._open = [f.heals[i] for i in saved["open"]]
+        f.counts = dict(saved["counts"])
+        f.free_failures, f.dissolved, f.reseeds = saved["numbers"]
+        f.rejoins = set(saved["rejoins"])
+        f.pool = list(saved["pool"])
+        f._notices = list(saved["notices"])
+        f._check_scheduled = saved["check"]
+        f._watch_at = saved["watch"]
+        f._told = {k: set(v) for k, v in saved["told"].items()}
 
     def restore(self, saved: Saved) -> None:
         """Go back to a saved state (it can be restored again)."""
@@ -184,12 +276,68 @@ class World:
             counter.clear()
             counter.update(values)
         self.next_group = saved.next_group
+        if saved.faults is not None:
+            self._restore_faults(saved.faults)
 
     # --- transitions ----------------------------------------------------------------------
     def enabled(self) -> list[Transition]:
-        """Every transition enabled now: each link's oldest message, and the next event group."""
+        """Every transition enabled now: each link's oldest message, the next event group, the
+        next timed event and the faults that may strike."""
         out: list[Transition] = [("deliver", s, r) for s, r in sorted(self.network.links)]
-        return self.event_transitions() + out
+        return self.event_transitions() + self.timer_transitions() + out + self.fault_transitions()
+
+    def quiescent(self) -> bool:
+        """Nothing left to deliver, happen or time out (only faults could still strike)."""
+        return not self.network.links and not self.timers and self.next_group >= len(self.groups)
+
+    def fault_transitions(self) -> list[Transition]:
+        """A failure of each agent that may be struck now, and a leave of each such member.
+
+        As ``model.failures`` picks its targets: a member while at least two are members, or
+        a newcomer still negotiating with the member it met (its leave is a walk away, the
+        same as its failure: only the failure is listed).
+        """
+        if self.faults_used >= self.case.faults:
+            return []
+        model, failures = self.model, self.model.failures
+        out: list[Transition] = []
+        members = model.members
+        if len(members) >= 2:
+            for agent in sorted(members, key=_uid):
+                if not failures.is_gone(agent):
+                    out += [("fault", "fail", agent.unique_id), ("fault", "leave", agent.unique_id)]
+        for agent in self.agents:
+            free = agent.SF is Status.FREE and not agent.idle and not failures.is_gone(agent)
+            if free and agent.meeting is not None and agent not in members:
+                out.append(("fault", "fail", agent.unique_id))
+        return out
+
+    def timer_transitions(self) -> list[Transition]:
+        """The next timed event, once per choice of the members its rejoins meet."""
+        if not self.timers:
+            return []
+        if self.timers[0][2].__name__ != "_watch_due":
+            return [("timer", ())]  # (only a beacon instant's rejoins draw members)
+        saved = self.save()
+        self.chooser.asked = []
+        self._fire(())
+        asked = self.chooser.asked
+        self.restore(saved)
+        self.chooser.asked = []
+        return [("timer", choice) for choice in product(*asked)]
+
+    def _fire(self, choice: tuple[int, ...]) -> str:
+        """Run the next timed event at its time, the rejoins meeting the chosen members."""
+        at, _, function = self.timers.pop(0)
+        if at > self.model.time:
+            self.model.time = at
+        self.chooser.choices = choice
+        self.chooser.asked = []
+        try:
+            function()
+        finally:
+            self.chooser.choices = ()
+        return f"t={at:g} {function.__name__.strip('_')}"
 
     def event_transitions(self) -> list[Transition]:
         """The next group of scripted events, once per choice of the members ``random`` meets."""
@@ -206,9 +354,22 @@ class World:
         if transition[0] == "deliver":
             _, s, r = transition
             msg = self.network.pop((s, r))
-            model.controller.deliver(msg)
+            model._deliver(msg)  # (mail to a gone agent is lost there, section 11)
             model.after_batch()
             return [f"deliver {msg.signal} {s}->{r}"]
+        if transition[0] == "timer":
+            if not self.timers:
+                raise ValueError("no timed event is due")
+            return [self._fire(tuple(transition[1]))]
+        if transition[0] == "fault":
+            _, kind, uid = transition
+            if transition not in self.fault_transitions():
+                raise ValueError(f"{kind} of agent {uid} cannot strike here")
+            self.faults_used += 1
+            model.failures.request(kind, self.by_id[uid])  # strikes at once (model.failures)
+            model._deliver_orders()
+            model._maybe_next_arrival()
+            return [f"{kind} {uid} at t={model.time:g}"]
         _, g, choice = transition
         if g != self.next_group:
             raise ValueError(f"event group {g} is not next (next is {self.next_group})")
@@ -255,8 +416,36 @@ class World:
         model = tuple(
             _encode(v, label) for v in (self.model.leader_agent, self.model.timeline.orders)
         )
-        text = repr((agents, links, model, self.next_group))
+        faults = self._encode_faults(label) if self.case.faults else ()
+        text = repr((agents, links, model, self.next_group, faults))
         return hashlib.blake2b(text.encode(), digest_size=16).digest(), label
+
+    def _encode_faults(self, label: dict[int, int]) -> tuple:
+        """The failures' protocol state in labels, its times relative to now."""
+        f, now = self.model.failures, self.model.time
+
+        def rel(t: float) -> float:
+            return t - now if math.isfinite(t) else t
+
+        gone = sorted(label[u] for u in f.gone)
+        beacons = sorted(
+            (label[u], _encode(p.ln, label), _encode(p.rn, label), p.clean)
+            for u, p in f.last_beacon.items()
+        )
+        return (
+            self.faults_used,
+            round(now % f.beacon_period, 9),
+            tuple((rel(t), fn.__name__) for t, _, fn in self.timers),
+            gone,
+            beacons,
+            tuple(label[a.unique_id] for a in f.pool),
+            len(f._open),
+            len(f.requests),
+            tuple((rel(t), label[a.unique_id]) for t, a, _ in f._notices),
+            rel(f._check_scheduled),
+            rel(f._watch_at),
+            sorted((label[k], sorted(label[u] for u in v)) for k, v in f._told.items()),
+        )
 
     @staticmethod
     def _local(agent: FormationAgent) -> str:
@@ -297,23 +486,44 @@ class World:
         return sorted(self.agents, key=lambda a: (refined[a.unique_id], a.unique_id))
 
     def _encode_agent(self, agent: FormationAgent, label: dict[int, int]) -> tuple:
-        return tuple(_encode(getattr(agent, k), label) for k in self.fields)
+        return tuple(
+            tuple(sorted(label[u] for u in getattr(agent, k)))
+            if k in ID_SETS
+            else _encode(getattr(agent, k), label)
+            for k in self.fields
+        )
 
 
-def independent(t: Transition, u: Transition) -> bool:
-    """Deliveries to different receivers commute and never disable each other; events do not."""
-    return t[0] == "deliver" and u[0] == "deliver" and t[2] != u[2]
+def independent(t: Transition, u: Transition, faults: bool = False) -> bool:
+    """Deliveries to different receivers commute and never disable each other; events do not.
+
+    With ``faults`` a delivery may also touch its sender (mail to a gone agent is lost, and
+    the sender notes it): deliveries commute only when their agents are all different.
+    Faults and timed events are dependent on everything.
+    """
+    if t[0] != "deliver" or u[0] != "deliver" or t[2] == u[2]:
+        return False
+    return not faults or not ({t[1], t[2]} & {u[1], u[2]}) - {-1}
 
 
 def relabel(t: Transition, mapping: dict[int, int]) -> Transition:
-    """A delivery with its agents renamed (events have no agents to rename)."""
+    """A transition with its agents renamed."""
     if t[0] == "deliver":
         return ("deliver", mapping.get(t[1], t[1]), mapping[t[2]])
+    if t[0] == "fault":
+        return ("fault", t[1], mapping[t[2]])
+    if t[0] == "timer":
+        return ("timer", tuple(mapping[m] for m in t[1]))
     return ("event", t[1], tuple(mapping[m] for m in t[2]))
 
 
 def _uid(agent: FormationAgent) -> int:
     return agent.unique_id
+
+
+def _index_of(items: list[Any], item: Any) -> int:
+    """The position of this very object in the list."""
+    return next(k for k, x in enumerate(items) if x is item)
 
 
 def _model_copy(name: str, value: Any) -> Any:
