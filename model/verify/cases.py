@@ -3,8 +3,8 @@ switch ordered during the joins."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from dataclasses import dataclass
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, replace
 from functools import cache
 from itertools import combinations_with_replacement, zip_longest
 
@@ -81,8 +81,64 @@ def _round_robin(lists: list[list[Case]]) -> tuple[Case, ...]:
     return tuple(out)
 
 
-def sweep(name: str) -> list[Section]:
+def with_faults(cases: Iterable[Case], faults: int) -> tuple[Case, ...]:
+    """The cases with up to this many faults injected at any state of each path."""
+    return tuple(replace(c, faults=faults) for c in cases)
+
+
+#: The small form of the fault exploration (the test command): one case of each kind.
+FAULT_SMALL = (
+    ("wedge", 2, ("leader",), None),
+    ("line", 1, ("leader", "leader"), None),
+    ("column", 2, ("R1",), "line"),
+    ("wedge", 1, ("leader",), "column"),
+)
+
+
+def fault_sweep(name: str, faults: int) -> list[Section]:
+    """The sections of a fault sweep (issue 17): ``small`` in the test command, ``full``."""
+    if name == "small":
+        cases = [
+            pattern_case(Formation(s), base, targets, None if sw is None else Formation(sw))
+            for s, base, targets, sw in FAULT_SMALL
+        ]
+        return [Section(f"{_times(faults)} at any state, small", with_faults(cases, faults))]
+    if name != "full":
+        raise ValueError(f"--sweep {name!r}: expected one of small, full")
+    top = 4 if faults == 1 else 3
+    return [
+        Section(
+            f"{_times(faults)} at any state, concurrent joins, up to {top} agents",
+            with_faults(
+                (c for n in range(2, top + 1) for s in SHAPES for c in patterns(s, n)), faults
+            ),
+            FAULT_CASE_LIMIT,
+            FAULT_BUDGET,
+        ),
+        Section(
+            f"{_times(faults)} at any state, one switch during the joins, up to 3 agents",
+            with_faults(
+                (with_switch(c, b) for n in (2, 3) for a, b in SWITCHES for c in patterns(a, n)),
+                faults,
+            ),
+            FAULT_CASE_LIMIT,
+            FAULT_BUDGET,
+        ),
+    ]
+
+
+def _times(faults: int) -> str:
+    return "One fault" if faults == 1 else f"Up to {faults} faults"
+
+
+FAULT_CASE_LIMIT = 30.0  # seconds per case of the fault sweeps
+FAULT_BUDGET = 480.0  # seconds per section of the fault sweeps
+
+
+def sweep(name: str, faults: int = 0) -> list[Section]:
     """The sections of a sweep: ``small`` runs in the test command, ``full`` is the record."""
+    if faults:
+        return fault_sweep(name, faults)
     small = [
         Section(
             "Concurrent joins, up to 4 agents",

@@ -135,7 +135,9 @@ def cmd_verify(args: argparse.Namespace) -> int:
             print(f"wrote {args.write_docs}")
         return 1 if record.any_failure else 0
     case = _case(args)
-    runs = [False, True] if args.cross_check else [not args.plain]
+    # With faults the reduction takes every transition as dependent: the plain search is
+    # the same graph for less memory.
+    runs = [False, True] if args.cross_check else [not (args.plain or case.faults)]
     results = [
         explore(
             case,

@@ -497,13 +497,13 @@ class World:
 def independent(t: Transition, u: Transition, faults: bool = False) -> bool:
     """Deliveries to different receivers commute and never disable each other; events do not.
 
-    With ``faults`` a delivery may also touch its sender (mail to a gone agent is lost, and
-    the sender notes it): deliveries commute only when their agents are all different.
-    Faults and timed events are dependent on everything.
+    With ``faults`` every transition is taken as dependent on every other: a delivery may
+    also touch its sender (mail to a gone agent is lost, and the sender notes it) and the
+    watch the failures schedule (``model.failures._watch``); even deliveries whose agents
+    are all different were measured not to commute (line 3+[leader] with one fault: the
+    reduced search found 10613 states, the plain one 10620).
     """
-    if t[0] != "deliver" or u[0] != "deliver" or t[2] == u[2]:
-        return False
-    return not faults or not ({t[1], t[2]} & {u[1], u[2]}) - {-1}
+    return not faults and t[0] == "deliver" and u[0] == "deliver" and t[2] != u[2]
 
 
 def relabel(t: Transition, mapping: dict[int, int]) -> Transition:
