@@ -16,6 +16,8 @@ delivery the explorer chooses. The seams it relies on, to be kept by the restruc
   ledger's fields (``world.LEDGER_FIELDS``) and the timeline's (its orders waiting and
   ``world.TIMELINE_FIELDS``), saved and restored per state.
 
-Deliveries are untimed: latency, timed moves and spatial mode do not apply here. Failures
-and message loss are not explored yet.
+Deliveries are untimed: latency, timed moves and spatial mode do not apply here. With
+``Case.faults`` a failure or leave may strike at every state (``model.failures``), and the
+failures' timed events (beacon deadlines and instants) run as transitions in time order.
+Message loss is not explored.
 """

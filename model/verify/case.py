@@ -26,6 +26,7 @@ VERIFY_KEYS = (
     "base",
     "events",
     "faults",
+    "latency_bound",
     "delivery_order",
     "expect",
 )
@@ -40,6 +41,9 @@ class Case:
     base: int = 1
     events: tuple[ScriptEvent, ...] = ()
     faults: int = 0  # failures or leaves injected at any state, at most this many per path
+    #: With faults: a timed event waits for the mail sent more than this before its time
+    #: (None: it may come before any delivery, as if latency were unbounded).
+    latency: float | None = None
 
     @property
     def groups(self) -> tuple[tuple[ScriptEvent, ...], ...]:
@@ -62,6 +66,8 @@ class Case:
         arrivals = [_selector_name(e.arrive) for e in self.events if e.arrive is not None]
         switches = [f" ->{e.switch}" for e in self.events if e.switch is not None]
         hurt = f" !{self.faults}" if self.faults else ""
+        if self.faults and self.latency is not None:
+            hurt += f" ~{self.latency:g}"
         return f"{self.formation} {self.base}+[{','.join(arrivals)}]{''.join(switches)}{hurt}"
 
     def to_json(self) -> dict[str, Any]:
@@ -76,6 +82,8 @@ class Case:
         out["events"] = events
         if self.faults:
             out["faults"] = self.faults
+        if self.latency is not None:
+            out["latency_bound"] = self.latency
         return out
 
 
@@ -87,7 +95,13 @@ def _selector_name(sel: Selector) -> str:
     return f"{sel.side[0].upper()}{sel.index}" if sel.name == "side" else sel.name
 
 
-def make_case(formation: Any, base: Any = 1, events: Sequence[Any] = (), faults: Any = 0) -> Case:
+def make_case(
+    formation: Any,
+    base: Any = 1,
+    events: Sequence[Any] = (),
+    faults: Any = 0,
+    latency_bound: Any = None,
+) -> Case:
     """A case from scenario-like values, validated (ValueError naming the bad value)."""
     shape = parse_formation(formation)
     check_number(base, "base", minimum=1, integer=True)
@@ -101,7 +115,12 @@ def make_case(formation: Any, base: Any = 1, events: Sequence[Any] = (), faults:
     check_switch_sequence(shape, parsed)
     if not any(e.arrive is not None for e in parsed) and not any(e.switch for e in parsed):
         raise ValueError("events: nothing to explore; give at least one arrive or switch")
-    return Case(shape, int(base), tuple(parsed), int(faults))
+    bound = None
+    if latency_bound is not None:
+        bound = float(check_number(latency_bound, "latency_bound", strict=True))
+        if not faults:
+            raise ValueError("latency_bound: only with faults (it bounds mail against timeouts)")
+    return Case(shape, int(base), tuple(parsed), int(faults), bound)
 
 
 def parse_arrival(spec: str, where: str = "--arrive") -> dict[str, Any]:
@@ -142,6 +161,7 @@ def read_verify_scenario(path: Path) -> tuple[Case, dict[str, Any]]:
             data.get("base", 1),
             data["events"],
             data.get("faults", 0),
+            data.get("latency_bound"),
         )
     except ValueError as exc:
         raise ValueError(f"{where}: {exc}") from None

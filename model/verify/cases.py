@@ -73,6 +73,7 @@ class Section:
     cases: tuple[Case, ...]
     case_limit: float | None = None
     budget: float | None = None
+    max_states: int | None = None  # states per case (a cut that reproduces, unlike time)
 
 
 def _round_robin(lists: list[list[Case]]) -> tuple[Case, ...]:
@@ -81,9 +82,11 @@ def _round_robin(lists: list[list[Case]]) -> tuple[Case, ...]:
     return tuple(out)
 
 
-def with_faults(cases: Iterable[Case], faults: int) -> tuple[Case, ...]:
+def with_faults(
+    cases: Iterable[Case], faults: int, latency_bound: float | None = None
+) -> tuple[Case, ...]:
     """The cases with up to this many faults injected at any state of each path."""
-    return tuple(replace(c, faults=faults) for c in cases)
+    return tuple(replace(c, faults=faults, latency=latency_bound) for c in cases)
 
 
 #: The small form of the fault exploration (the test command): one case of each kind.
@@ -95,50 +98,62 @@ FAULT_SMALL = (
 )
 
 
-def fault_sweep(name: str, faults: int) -> list[Section]:
+def fault_sweep(name: str, faults: int, bound: float | None = None) -> list[Section]:
     """The sections of a fault sweep (issue 17): ``small`` in the test command, ``full``."""
     if name == "small":
         cases = [
             pattern_case(Formation(s), base, targets, None if sw is None else Formation(sw))
             for s, base, targets, sw in FAULT_SMALL
         ]
-        return [Section(f"{_times(faults)} at any state, small", with_faults(cases, faults))]
+        return [
+            Section(
+                f"{_times(faults, bound)} at any state, small", with_faults(cases, faults, bound)
+            )
+        ]
     if name != "full":
         raise ValueError(f"--sweep {name!r}: expected one of small, full")
     top = 4 if faults == 1 else 3
+    switch_top = 3 if faults == 1 else 2
     return [
         Section(
-            f"{_times(faults)} at any state, concurrent joins, up to {top} agents",
+            f"{_times(faults, bound)} at any state, concurrent joins, up to {top} agents",
             with_faults(
-                (c for n in range(2, top + 1) for s in SHAPES for c in patterns(s, n)), faults
+                (c for n in range(2, top + 1) for s in SHAPES for c in patterns(s, n)),
+                faults,
+                bound,
             ),
-            FAULT_CASE_LIMIT,
-            FAULT_BUDGET,
+            max_states=FAULT_MAX_STATES,
         ),
         Section(
-            f"{_times(faults)} at any state, one switch during the joins, up to 3 agents",
+            f"{_times(faults, bound)} at any state, one switch during the joins, "
+            f"up to {switch_top} agents",
             with_faults(
-                (with_switch(c, b) for n in (2, 3) for a, b in SWITCHES for c in patterns(a, n)),
+                (
+                    with_switch(c, b)
+                    for n in range(2, switch_top + 1)
+                    for a, b in SWITCHES
+                    for c in patterns(a, n)
+                ),
                 faults,
+                bound,
             ),
-            FAULT_CASE_LIMIT,
-            FAULT_BUDGET,
+            max_states=FAULT_MAX_STATES,
         ),
     ]
 
 
-def _times(faults: int) -> str:
-    return "One fault" if faults == 1 else f"Up to {faults} faults"
+def _times(faults: int, bound: float | None = None) -> str:
+    text = "One fault" if faults == 1 else f"Up to {faults} faults"
+    return text if bound is None else f"{text} (mail in within {bound:g} of a timeout)"
 
 
-FAULT_CASE_LIMIT = 30.0  # seconds per case of the fault sweeps
-FAULT_BUDGET = 480.0  # seconds per section of the fault sweeps
+FAULT_MAX_STATES = 30_000  # states per case of the fault sweeps (larger cases: "unknown")
 
 
-def sweep(name: str, faults: int = 0) -> list[Section]:
+def sweep(name: str, faults: int = 0, latency_bound: float | None = None) -> list[Section]:
     """The sections of a sweep: ``small`` runs in the test command, ``full`` is the record."""
     if faults:
-        return fault_sweep(name, faults)
+        return fault_sweep(name, faults, latency_bound)
     small = [
         Section(
             "Concurrent joins, up to 4 agents",

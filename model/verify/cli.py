@@ -38,6 +38,13 @@ def add_parser(sub: Any) -> None:
         help="also let a member or newcomer fail or leave at any state, at most K (1 or 2) "
         "times per path (issue 17); with --sweep: the sweep of faults",
     )
+    p.add_argument(
+        "--latency-bound",
+        type=float,
+        metavar="L",
+        help="with --faults: a beacon deadline or instant comes only once the mail sent more "
+        "than L before it is delivered (default: at any point, as if latency were unbounded)",
+    )
     p.add_argument("--plain", action="store_true", help="no sleep sets (every edge taken)")
     p.add_argument("--cross-check", action="store_true", help="run plain and reduced, compare")
     p.add_argument("--max-states", type=int, help="stop after this many states")
@@ -67,8 +74,14 @@ def _case(args: argparse.Namespace) -> Any:
                 "--scenario cannot be used with --formation, --base, --arrive, --switch"
             )
         case = read_verify_scenario(args.scenario)[0]
-        return (
-            case if args.faults is None else make_case(**{**case.to_json(), "faults": args.faults})
+        if args.faults is None and args.latency_bound is None:
+            return case
+        return make_case(
+            **{
+                **case.to_json(),
+                "faults": case.faults if args.faults is None else args.faults,
+                "latency_bound": args.latency_bound,
+            }
         )
     events: list[dict[str, Any]] = [parse_arrival(a) for a in args.arrive]
     for spec in args.switch:
@@ -80,7 +93,7 @@ def _case(args: argparse.Namespace) -> Any:
         except ValueError:
             raise ValueError(f"--switch {spec!r}: time {t!r} is not a number") from None
     base = 1 if args.base is None else args.base
-    return make_case(args.formation or "wedge", base, events, args.faults or 0)
+    return make_case(args.formation or "wedge", base, events, args.faults or 0, args.latency_bound)
 
 
 def check_folder(path: Path) -> None:
@@ -95,6 +108,10 @@ def check_folder(path: Path) -> None:
 def _check(args: argparse.Namespace) -> None:
     if args.faults is not None and not 1 <= args.faults <= MAX_FAULTS:
         raise ValueError(f"--faults {args.faults!r}: expected 1 to {MAX_FAULTS}")
+    if args.latency_bound is not None and not args.latency_bound > 0:
+        raise ValueError(f"--latency-bound {args.latency_bound!r}: expected a number > 0")
+    if args.latency_bound is not None and args.faults is None and args.scenario is None:
+        raise ValueError("--latency-bound needs --faults (it bounds mail against timeouts)")
     if args.faults is not None and args.net is not None and args.sweep is None:
         raise ValueError("--faults cannot be used with --net alone (the net has no faults)")
     for flag, value in (("--max-states", args.max_states), ("--time-limit", args.time_limit)):
@@ -128,7 +145,9 @@ def cmd_verify(args: argparse.Namespace) -> int:
         if args.sweep is None:
             return 0
     if args.sweep is not None:
-        record = docs.run_sweep(args.sweep, args.time_limit, progress, args.faults or 0)
+        record = docs.run_sweep(
+            args.sweep, args.time_limit, progress, args.faults or 0, args.latency_bound
+        )
         print(record.text_summary())
         if args.write_docs is not None:
             docs.write(args.write_docs, record)

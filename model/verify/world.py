@@ -64,6 +64,7 @@ class FifoNetwork(Network):
 
     def __init__(self, model: FormationModel) -> None:
         super().__init__(model, lambda: 0.0, lambda m: None, lambda: None)
+        self.model = model
         self.links: dict[tuple[int, int], tuple[Message, ...]] = {}
 
     @property
@@ -76,7 +77,12 @@ class FifoNetwork(Network):
         return [(m, 0.0) for queue in self.links.values() for m in queue]
 
     def send(self, message: Message) -> None:
-        """Append the message to its link's channel and count it."""
+        """Append the message to its link's channel and count it (as ``Network.send``: mail
+        sent to an agent its sender took for failed is known lost at once)."""
+        message.sent_at = self.model.time
+        who = message.sender
+        if who is not None and who.dead and message.receiver.unique_id in who.dead:
+            who.lost_to.add(message.receiver.unique_id)
         sender = -1 if message.sender is None else message.sender.unique_id
         key = (sender, message.receiver.unique_id)
         self.links[key] = (*self.links.get(key, ()), message)
@@ -316,7 +322,13 @@ class World:
         """The next timed event, once per choice of the members its rejoins meet."""
         if not self.timers:
             return []
-        if self.timers[0][2].__name__ != "_watch_due":
+        bound = self.case.latency
+        if bound is not None:  # mail sent more than the bound before the event is in by then
+            at = self.timers[0][0]
+            if any(m.sent_at + bound < at for q in self.network.links.values() for m in q):
+                return []
+        failures = self.model.failures
+        if self.timers[0][2].__name__ != "_watch_due" or not (failures.pool or failures._stale()):
             return [("timer", ())]  # (only a beacon instant's rejoins draw members)
         saved = self.save()
         self.chooser.asked = []
@@ -428,6 +440,14 @@ class World:
             return t - now if math.isfinite(t) else t
 
         gone = sorted(label[u] for u in f.gone)
+        ages = ()
+        if self.case.latency is not None:  # (when each message in flight was sent)
+            ages = tuple(
+                sorted(
+                    (label[s] if s >= 0 else -1, label[r], tuple(m.sent_at - now for m in q))
+                    for (s, r), q in self.network.links.items()
+                )
+            )
         beacons = sorted(
             (label[u], _encode(p.ln, label), _encode(p.rn, label), p.clean)
             for u, p in f.last_beacon.items()
@@ -445,6 +465,7 @@ class World:
             rel(f._check_scheduled),
             rel(f._watch_at),
             sorted((label[k], sorted(label[u] for u in v)) for k, v in f._told.items()),
+            ages,
         )
 
     @staticmethod
