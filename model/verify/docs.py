@@ -145,6 +145,8 @@ def markers(record: Record) -> tuple[str, str]:
     name = f"verify-faults-{record.faults}"
     if record.latency_bound is not None:
         name += f"-bound-{record.latency_bound:g}"
+    if record.name != "full":
+        name += f"-{record.name}"  # (the small form, re-run by the test command)
     return f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
 
 
