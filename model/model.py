@@ -13,7 +13,7 @@ import numpy as np
 from mesa import DataCollector, Model
 
 from model.engine.clock import CLOCK_LIMIT, check_clock
-from model.engine.engines import check_engine
+from model.engine.engines import check_compiled_covers, check_engine
 from model.engine.eventloop import EventLoop
 from model.engine.mesa_compat import time_of
 from model.engine.messages import MessageEngine
@@ -141,6 +141,8 @@ class FormationModel(Model):
                 "engine 'waves' with message loss, failures or leaves: the wave engine "
                 "applies loss-free joins only; use engine 'messages'"
             )
+        if p.engine == "compiled":
+            check_compiled_covers(p.protocol, loss, p.failures, p.leaves, len(departures))
         if p.mode == "spatial":
             script = [e for e in script if e.arrive is None]
         if script and script[-1].t > CLOCK_LIMIT / 4:
@@ -173,6 +175,7 @@ class FormationModel(Model):
         self.timeline = Timeline(script, waiting, self.formation)
         self.spacing = float(p.spacing)
         self.latency = float(p.latency)
+        self.latency_model = p.latency_model
         self.formation_velocity = float(p.formation_velocity)
         self.timed_moves = bool(p.timed_moves)
         self.n_arrivals = n_free
@@ -285,6 +288,15 @@ class FormationModel(Model):
         rest = self.__dict__.get("rest")
         if rest is not None:  # "no message in flight" asks the network in place now
             rest.network = network
+
+    @property
+    def last_observed(self) -> tuple:
+        """What the last data-collection row saw: members, balances, switches, running."""
+        return self._last_observed
+
+    @last_observed.setter
+    def last_observed(self, value: tuple) -> None:
+        self._last_observed = value
 
     @property
     def waves(self) -> MessageEngine | None:
@@ -445,6 +457,7 @@ class FormationModel(Model):
 
     def member_departs(self, agent: FormationAgent) -> None:
         """Graceful leave of this member now, whatever is in flight."""
+        self.engine.check_idle("member_departs")
         if agent not in self.members:
             who = getattr(agent, "unique_id", agent)
             raise ValueError(f"member_departs(agent {who!r}): expected a member of the formation")
@@ -455,6 +468,7 @@ class FormationModel(Model):
 
     def member_fails(self, agent: FormationAgent) -> None:
         """This member (or newcomer still negotiating) stops now, whatever it was relaying."""
+        self.engine.check_idle("member_fails")
         known = isinstance(agent, FormationAgent) and not self.failures.is_gone(agent)
         negotiating = known and agent.SF is Status.FREE and agent.meeting is not None
         if not known or (agent not in self.members and not negotiating):
@@ -498,9 +512,9 @@ class FormationModel(Model):
             return
         leader = self.leader_agent
         if leader.is_leader:
-            leader.orders.extend(orders)
+            given = list(orders)
             orders.clear()
-            self.controller.run_internal(leader)
+            self.engine.give_orders(leader, given, self.controller)
 
     # --- the account the rules keep (model.protocol.ledger), as the model's attributes ----
     @property
