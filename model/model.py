@@ -378,7 +378,13 @@ class FormationModel(Model):
         spot = member.position + SPAWN_DISTANCE * self.spacing * np.array(
             [math.cos(angle), math.sin(angle)]
         )
-        self.discover(self.engine.agent_class(self, spot), member)
+        agent = self.engine.agent_class(self, spot)
+        if member.SF is not Status.IN_FORMATION:  # the leader just failed or left: nobody there
+            agent.join_index, agent.arrival_time = self.ledger.arrivals, self.time
+            self.ledger.arrivals += 1
+            self.ledger.dissolve(agent)  # it meets the formation later (section 11)
+            return
+        self.discover(agent, member)
 
     def discover(self, agent: FormationAgent, member: FormationAgent) -> None:
         """A free agent meets a member and starts the Discovered-agent negotiation (row b)."""
@@ -413,6 +419,8 @@ class FormationModel(Model):
             return
         if receiver.dead and sender is not None and sender.unique_id in receiver.dead:
             return
+        if self.failures.healing:
+            self.failures.touched.add(receiver)  # (its links may now name a lost agent)
         if message.signal is Signal.LEAVE:
             self.failures.check_link(sender, receiver)  # mail still on its way to the leaver
             receiver.dead.add(sender.unique_id)  # it knows the leaver is gone

@@ -178,9 +178,7 @@ def test_the_kernel_is_generated_from_every_row_of_the_table():
         assert f"r = {index}  # {rule.label}" in source  # its guard picks it
         assert f"# row {rule.label}: {rule.source}" in source  # its body is there
     lacking = {rule.label for rule in TABLE if missing_forms(rule)}
-    heal_rows = {
-        r.label for r in TABLE if r.label[1:].isdigit() and 20 <= int(r.label[1:]) <= 42
-    }
+    heal_rows = {r.label for r in TABLE if r.label[1:].isdigit() and 20 <= int(r.label[1:]) <= 42}
     # only rows of failures and leaves lack a kernel form (the engine refuses those keywords)
     assert {"x20", "x22", "x25", "x29", "x35", "x37"} <= lacking <= heal_rows
 

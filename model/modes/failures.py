@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -109,6 +110,7 @@ class Failures:
         self._check_scheduled = math.inf
         self._watch_at = math.inf
         self._told: dict[int, set[int]] = {}  # a leaver's id -> the neighbours its Leave tells
+        self.touched: set[FormationAgent] = set()  # mail receivers since the last look (heals)
         model.ledger.on_dissolve.append(self._dissolved)
 
     # --- state seen by the model ---------------------------------------------------------
@@ -174,8 +176,10 @@ class Failures:
         if not self._open and not self.requests:
             return  # the common case, after every delivery batch: nothing to do
         model = self.model
-        if self._open and self._watch_at == math.inf:
-            self._watch()  # (a member may have come to rely on a lost one since)
+        if self.touched:
+            touched, self.touched = self.touched, set()
+            if self._watch_at == math.inf and self._stale(touched):
+                self._watch()  # a member came to rely on a lost one (in what it just received)
         # A heal closes on the protocol's state: messages, notices and its own timed moves.
         # Searchers and detours move below the protocol and never hold it open (section 10).
         if self._open and not self._notices and not self.pool and model.network.idle:
@@ -350,11 +354,14 @@ class Failures:
         self.model.controller.deliver(Message(Signal.SILENCE, gone, listener, cause, payload))
 
     # --- the watch: beacons that name a gone or dissolved agent ------------------------------
-    def _stale(self) -> list[tuple[FormationAgent, FormationAgent]]:
-        """Agents that rely on one that has failed (past its deadline) or dissolved."""
+    def _stale(
+        self, among: Iterable[FormationAgent] | None = None
+    ) -> list[tuple[FormationAgent, FormationAgent]]:
+        """Agents (all, or these) that rely on one that has failed (past its deadline) or
+        dissolved."""
         found = []
         noticed = {g.unique_id for _, g, _ in self._notices}
-        for agent in self.model.agents:
+        for agent in self.model.agents if among is None else among:
             if agent.idle or agent.unique_id in self.gone:
                 continue
             for other in _relied_on(agent):
@@ -370,6 +377,8 @@ class Failures:
 
     def _watch(self) -> None:
         """Schedule the next beacon instant if an agent relies on a lost one or must rejoin."""
+        if math.inf > self._watch_at > self.model.time:
+            return  # the next beacon instant is due anyway: it looks at every agent
         if self.pool or self._stale():
             period = self.beacon_period
             at = (math.floor(self.model.time / period) + 1) * period
