@@ -5,7 +5,7 @@ generated ``failures`` / ``leaves`` (``fail_at``): it strikes at its time, whate
 flight, except the generated ones with ``fail_at="rest"``, which wait for the assembled
 formation to be at rest. A failed member stops at once; every agent relying on it notices at
 the first missed beacon deadline and fires the heal rows (``model/protocol/rules.py``: the
-local heal x21-x35 where nothing was half done or lost, else the dissolve rows x36-x42). A
+local heal x21-x35 where nothing was half done or lost, else the dissolve rows x36-x41). A
 leaving member fires its own row (x20, or x39). Dissolved agents meet the formation again here
 (``_rejoin``). The heals are closed, their time and validity recorded, at the next rest.
 """
@@ -87,7 +87,7 @@ class Failures:
     is in flight. A struck member stops at once; mail to it is lost, and its sender learns so
     from the beacons. Each neighbour, and every agent waiting on it, notices at the first
     beacon deadline missed: where its own state and the link were clean it heals locally (the
-    rows x20-x35); elsewhere its piece dissolves (x36-x42), and the dissolved agents meet the
+    rows x20-x35); elsewhere its piece dissolves (x36-x41), and the dissolved agents meet the
     formation again (a new one, founded by the first of them, when none is left).
     """
 
@@ -441,7 +441,7 @@ class Failures:
             return
         kept = {id(m.sender) for a in model.agents if not self.is_gone(a) for m in a.deferred}
         if any(id(agent) in kept for agent in self.pool):
-            return  # a member still keeps its old request: it must drop it first (x37, x42)
+            return  # a member still keeps its old request: it must drop it first (x37)
         if not model.members:
             seed = self.pool.pop(0)
             seed.idle = False

@@ -1002,6 +1002,7 @@ PREDICATES: dict[str, Predicate] = {
         agent.steady
         and agent.awaits is None
         and msg.payload.clean
+        and msg.sender is not None
         and msg.sender.unique_id not in agent.lost_to
     ),
     "clean_leave": lambda agent, msg: agent.steady and msg.payload.clean,
@@ -1012,7 +1013,6 @@ PREDICATES: dict[str, Predicate] = {
         and agent.neighbour(agent.inward_side).unique_id not in agent.lost_to
         and fits_behind(agent, msg.payload)
     ),
-    "saw_fault": lambda agent, msg: bool(agent.dead or agent.lost_to),
     "crown_fits": lambda agent, msg: (
         agent.steady
         and agent.awaits is msg.sender

@@ -75,7 +75,7 @@ class Ledger:
             self.joins_right += 1
 
     def dissolve(self, agent: FormationAgent) -> None:
-        """An agent leaves the formation (or its negotiation) to meet it again (x36-x42)."""
+        """An agent leaves the formation (or its negotiation) to meet it again (x36-x41)."""
         member = agent in self.members
         if member:
             self.members.remove(agent)

@@ -334,10 +334,6 @@ TABLE: tuple[Rule, ...] = (
          source="added: the end member answers the census to the new leader"),
     Rule(label="x35", signal=S.CENSUS_REPLY, when=LEADER, actions=("TALLY",),
          source="added: the new leader learns a side's count (a balance follows if needed)"),
-    # --- Last: mail no row takes, at a member that has seen a fault: dissolve (section 11) ---
-    Rule(label="x42", signal=ALL_MESSAGES, when=MEMBER, conds=("saw_fault",),
-         actions=("DISSOLVE",), outputs=FLOOD,
-         source="added: after a fault, mail that fits no row means a stale view: dissolve"),
 )
 # fmt: on
 
