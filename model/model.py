@@ -378,18 +378,16 @@ class FormationModel(Model):
         spot = member.position + SPAWN_DISTANCE * self.spacing * np.array(
             [math.cos(angle), math.sin(angle)]
         )
-        agent = self.engine.agent_class(self, spot)
-        if member.SF is not Status.IN_FORMATION:  # the leader just failed or left: nobody there
-            agent.join_index, agent.arrival_time = self.ledger.arrivals, self.time
-            self.ledger.arrivals += 1
-            self.ledger.dissolve(agent)  # it meets the formation later (section 11)
-            return
-        self.discover(agent, member)
+        self.discover(self.engine.agent_class(self, spot), member)
 
     def discover(self, agent: FormationAgent, member: FormationAgent) -> None:
         """A free agent meets a member and starts the Discovered-agent negotiation (row b)."""
         agent.join_index = self.ledger.arrivals
         agent.arrival_time = self.time
+        if member.SF is not Status.IN_FORMATION:  # it just failed or left: nobody is there
+            self.ledger.arrivals += 1
+            self.ledger.dissolve(agent)  # it meets the formation later (section 11)
+            return
         agent.met = self.engine.place_of(member)
         agent.meeting = member
         self.ledger.arrivals += 1
