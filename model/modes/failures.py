@@ -313,6 +313,13 @@ class Failures:
                 agent.lost_to.add(gone.unique_id)
                 return
 
+    def _leave_due(self, leaver: FormationAgent, agent: FormationAgent) -> bool:
+        """The leaver's Leave to this neighbour is still in flight."""
+        return any(
+            m.sender is leaver and m.receiver is agent and m.signal is Signal.LEAVE
+            for m, _ in self.model.network.in_flight()
+        )
+
     def _links_clean(self, agent: FormationAgent) -> bool:
         return all(
             self._link_clean(agent, n) for n in (agent.left_n, agent.right_n) if n is not None
@@ -366,10 +373,10 @@ class Failures:
                 continue
             for other in _relied_on(agent):
                 uid = other.unique_id
-                if uid in agent.dead or uid in noticed:
-                    continue
-                if agent.unique_id in self._told.get(uid, ()):
-                    continue  # its Leave tells this neighbour
+                if uid in noticed or (uid in agent.dead and other is not agent.awaits):
+                    continue  # (taken for gone already; but what it awaits from it never comes)
+                if agent.unique_id in self._told.get(uid, ()) and self._leave_due(other, agent):
+                    continue  # its Leave, still on its way, tells this neighbour
                 if other.idle or uid in self.gone:
                     found.append((agent, other))
                     break
@@ -442,6 +449,11 @@ class Failures:
         kept = {id(m.sender) for a in model.agents if not self.is_gone(a) for m in a.deferred}
         if any(id(agent) in kept for agent in self.pool):
             return  # a member still keeps its old request: it must drop it first (x37)
+        relied = {
+            id(o) for a in model.agents if not a.idle and not self.is_gone(a) for o in _relied_on(a)
+        }
+        if any(id(agent) in relied for agent in self.pool):
+            return  # a newcomer still waits on one of them: it must notice first (x36)
         if not model.members:
             seed = self.pool.pop(0)
             seed.idle = False
