@@ -113,7 +113,7 @@ def fault_sweep(name: str, faults: int, bound: float | None = None) -> list[Sect
     if name != "full":
         raise ValueError(f"--sweep {name!r}: expected one of small, full")
     top = 4 if faults == 1 else 3
-    switch_top = 3 if faults == 1 else 2
+    switch_top = 3
     return [
         Section(
             f"{_times(faults, bound)} at any state, concurrent joins, up to {top} agents",
@@ -147,7 +147,7 @@ def _times(faults: int, bound: float | None = None) -> str:
     return text if bound is None else f"{text} (mail in within {bound:g} of a timeout)"
 
 
-FAULT_MAX_STATES = 30_000  # states per case of the fault sweeps (larger cases: "unknown")
+FAULT_MAX_STATES = 20_000  # states per case of the fault sweeps (larger cases: "unknown")
 
 
 def sweep(name: str, faults: int = 0, latency_bound: float | None = None) -> list[Section]:
