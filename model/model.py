@@ -156,6 +156,11 @@ class FormationModel(Model):
 
         if p.fail_at not in FAIL_AT:
             raise ValueError(f"fail_at {p.fail_at!r}: expected one of {', '.join(FAIL_AT)}")
+        if p.fail_at == "assembly" and p.protocol != "thesis":
+            raise ValueError(
+                f"fail_at 'assembly' with protocol {p.protocol!r}: the baselines take "
+                "failures at rest only"
+            )
         if p.fail_at == "assembly" and p.mode == "spatial":
             raise ValueError(
                 "fail_at 'assembly' with mode 'spatial': spatial mode's failures strike at rest"
@@ -398,6 +403,7 @@ class FormationModel(Model):
             return
         if message.signal is Signal.LEAVE:
             self.failures.check_link(sender, receiver)  # mail still on its way to the leaver
+            receiver.dead.add(sender.unique_id)  # it knows the leaver is gone
         self.controller.deliver(message)
 
     def after_batch(self) -> None:
@@ -442,8 +448,24 @@ class FormationModel(Model):
         if agent not in self.members:
             who = getattr(agent, "unique_id", agent)
             raise ValueError(f"member_departs(agent {who!r}): expected a member of the formation")
+        if len(self.members) < 2:
+            raise ValueError("member_departs: the formation's last member cannot leave")
         self._called_at()
         self.failures.request("leave", agent)
+
+    def member_fails(self, agent: FormationAgent) -> None:
+        """This member (or newcomer still negotiating) stops now, whatever it was relaying."""
+        known = isinstance(agent, FormationAgent) and not self.failures.is_gone(agent)
+        negotiating = known and agent.SF is Status.FREE and agent.meeting is not None
+        if not known or (agent not in self.members and not negotiating):
+            who = getattr(agent, "unique_id", agent)
+            raise ValueError(
+                f"member_fails(agent {who!r}): expected a member or a newcomer negotiating"
+            )
+        if agent in self.members and len(self.members) < 2:
+            raise ValueError("member_fails: the formation's last member cannot fail")
+        self._called_at()
+        self.failures.request("fail", agent)
 
     def order_switch(self, formation: str) -> None:
         """Tell the leader now to switch to another formation (runs on at the next step)."""
@@ -713,6 +735,9 @@ class FormationModel(Model):
         }
         snap["joins"] = joins
         snap["heals"] = [dict(h) for h in self.failures.heals]
+        partition = self.failures.partition()
+        if partition is not None:  # never silently two formations (section 11)
+            snap["partition"] = partition
         if not snap["at_rest"]:  # why not, in one line (docs/protocol.md section 8)
             snap["not_at_rest"] = self.unrest()
         if self.spatial is not None and self.spatial.p.obstacles:
