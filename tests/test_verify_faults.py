@@ -1,7 +1,6 @@
 """``python -m model verify --faults K``: a failure or leave at every reachable state (issue 17).
 
-The small form of the fault exploration runs here: each case must hold every property (the
-one case a known gap still fails is marked, strictly, until the rules are fixed), and must
+The small form of the fault exploration runs here: each case must hold every property and
 reproduce its rows of docs/verification.md. A deliberately broken predicate of
 ``model.failures``, swapped in only inside a test, must be caught with a trace that
 ``python -m model run --scenario`` replays.
@@ -26,9 +25,6 @@ from model.verify.properties import verdicts
 from model.verify.world import World
 
 DOC = ROOT / "docs" / "verification.md"
-#: The small case the rules still fail: the newcomer, placed, fails while it owes the
-#: switch wave's answer; its member heals the link but keeps waiting for that answer.
-KNOWN_GAP = "column 2+[R1] ->line !1"
 
 
 def _status(result) -> dict[str, str]:
@@ -46,18 +42,10 @@ def _results(record: docs.Record):
 
 @pytest.mark.parametrize("name", [c.name() for c in sweep("small", 1)[0].cases])
 def test_every_property_holds_with_one_fault_at_any_state(small_record, name):
-    if name == KNOWN_GAP:
-        pytest.xfail("a gap in the heal rules, reported to the faults branch")  # (strict below)
     result = next(r for r in _results(small_record) if r.case.name() == name)
     assert result.complete
     assert result.terminals and result.states > 100
     assert set(_status(result).values()) == {"holds"}, verdicts(result)
-
-
-def test_the_known_gap_is_still_found(small_record):
-    """Strict: once the rules heal this case, this test fails and the mark above must go."""
-    result = next(r for r in _results(small_record) if r.case.name() == KNOWN_GAP)
-    assert _status(result)["valid rest"] == "FAILS"
 
 
 def test_the_small_fault_sweep_reproduces_its_rows_in_the_docs(small_record):
