@@ -521,8 +521,10 @@ def independent(t: Transition, u: Transition, faults: bool = False) -> bool:
     With ``faults`` every transition is taken as dependent on every other: a delivery may
     also touch its sender (mail to a gone agent is lost, and the sender notes it) and the
     watch the failures schedule (``model.failures._watch``); even deliveries whose agents
-    are all different were measured not to commute (line 3+[leader] with one fault: the
-    reduced search found 10613 states, the plain one 10620).
+    are all different do not commute: two that each dissolve their receiver append them to
+    the failures' one pool in their order, and the pool's order decides who founds the
+    formation anew (line 3+[leader] with one fault: the reduced search found 10613 states,
+    the plain one 10620).
     """
     return not faults and t[0] == "deliver" and u[0] == "deliver" and t[2] != u[2]
 
