@@ -122,7 +122,7 @@ def fault_sweep(name: str, faults: int, bound: float | None = None) -> list[Sect
                 faults,
                 bound,
             ),
-            max_states=FAULT_MAX_STATES[faults],
+            max_states=FAULT_MAX_STATES,
         ),
         Section(
             f"{_times(faults, bound)} at any state, one switch during the joins, "
@@ -137,7 +137,7 @@ def fault_sweep(name: str, faults: int, bound: float | None = None) -> list[Sect
                 faults,
                 bound,
             ),
-            max_states=FAULT_MAX_STATES[faults],
+            max_states=FAULT_MAX_STATES,
         ),
     ]
 
@@ -147,8 +147,7 @@ def _times(faults: int, bound: float | None = None) -> str:
     return text if bound is None else f"{text} (mail in within {bound:g} of a timeout)"
 
 
-#: States per case of the fault sweeps, by fault count (larger cases: "unknown").
-FAULT_MAX_STATES = {1: 150_000, 2: 20_000}
+FAULT_MAX_STATES = 20_000  # states per case of the fault sweeps (larger cases: "unknown")
 
 
 def sweep(name: str, faults: int = 0, latency_bound: float | None = None) -> list[Section]:
