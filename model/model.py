@@ -424,6 +424,15 @@ class FormationModel(Model):
             receiver.dead.add(sender.unique_id)  # it knows the leaver is gone
         self.controller.deliver(message)
 
+    def deliver_message(self, message: Message) -> None:
+        """Hand one message to its receiver as the network does (the explorer's channels)."""
+        self._deliver(message)
+
+    def after_call(self) -> None:
+        """After an outside call (a fault, an order): orders to the leader, the next arrival."""
+        self._deliver_orders()
+        self._maybe_next_arrival()
+
     def after_batch(self) -> None:
         """After each delivery batch: heals and departures, switch orders, the next arrival."""
         self.failures.poll()

@@ -124,6 +124,50 @@ class Failures:
         """A heal is under way, a failure or leave is still to happen, or an agent to rejoin."""
         return bool(self._open or self.requests or self.pool or self._notices)
 
+    @property
+    def open_heals(self) -> list[dict[str, Any]]:
+        """The heal records not closed yet (a copy)."""
+        return list(self._open)
+
+    @property
+    def notices_due(self) -> list[tuple[float, FormationAgent, tuple[str, int]]]:
+        """The beacon deadlines still to come: (time, failed agent, cause), a copy."""
+        return list(self._notices)
+
+    @property
+    def timers(self) -> tuple[float, float]:
+        """When the next poll and the next beacon-instant watch are scheduled (inf: none)."""
+        return self._check_scheduled, self._watch_at
+
+    @property
+    def told(self) -> dict[int, set[int]]:
+        """A leaver's id -> the neighbours its Leave tells (a copy)."""
+        return {k: set(v) for k, v in self._told.items()}
+
+    def schedule_state(self) -> dict[str, Any]:
+        """What the explorer saves besides the public account: open heals, timers, notices."""
+        return {
+            "open": [self.heals.index(r) for r in self._open],
+            "notices": list(self._notices),
+            "check": self._check_scheduled,
+            "watch": self._watch_at,
+            "told": self.told,
+            "touched": set(self.touched),
+        }
+
+    def restore_schedule_state(self, state: dict[str, Any]) -> None:
+        """Restore what ``schedule_state`` saved (after ``heals`` is restored)."""
+        self._open = [self.heals[i] for i in state["open"]]
+        self._notices = list(state["notices"])
+        self._check_scheduled = state["check"]
+        self._watch_at = state["watch"]
+        self._told = {k: set(v) for k, v in state["told"].items()}
+        self.touched = set(state["touched"])
+
+    def stale(self) -> list[tuple[FormationAgent, FormationAgent]]:
+        """Agents relying on a failed (past its deadline) or dissolved agent, with it."""
+        return self._stale()
+
     def is_gone(self, agent: FormationAgent) -> bool:
         """The agent failed or left: it is no part of the formation any more."""
         return agent.unique_id in self.gone

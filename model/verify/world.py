@@ -228,15 +228,11 @@ class World:
             "gone": dict(f.gone),
             "last_beacon": dict(f.last_beacon),
             "heals": heals,
-            "open": [_index_of(f.heals, r) for r in f._open],
             "counts": dict(f.counts),
             "numbers": (f.free_failures, f.dissolved, f.reseeds),
             "rejoins": set(f.rejoins),
             "pool": list(f.pool),
-            "notices": list(f._notices),
-            "check": f._check_scheduled,
-            "watch": f._watch_at,
-            "told": {k: set(v) for k, v in f._told.items()},
+            "schedule": f.schedule_state(),
         }
 
     def _restore_faults(self, saved: dict[str, Any]) -> None:
@@ -250,15 +246,11 @@ class World:
         f.gone = dict(saved["gone"])
         f.last_beacon = dict(saved["last_beacon"])
         f.heals = [dict(h) for h in saved["heals"]]
-        f._open = [f.heals[i] for i in saved["open"]]
         f.counts = dict(saved["counts"])
         f.free_failures, f.dissolved, f.reseeds = saved["numbers"]
         f.rejoins = set(saved["rejoins"])
         f.pool = list(saved["pool"])
-        f._notices = list(saved["notices"])
-        f._check_scheduled = saved["check"]
-        f._watch_at = saved["watch"]
-        f._told = {k: set(v) for k, v in saved["told"].items()}
+        f.restore_schedule_state(saved["schedule"])
 
     def restore(self, saved: Saved) -> None:
         """Go back to a saved state (it can be restored again)."""
@@ -328,7 +320,7 @@ class World:
             if any(m.sent_at + bound < at for q in self.network.links.values() for m in q):
                 return []
         failures = self.model.failures
-        if self.timers[0][2].__name__ != "_watch_due" or not (failures.pool or failures._stale()):
+        if self.timers[0][2].__name__ != "_watch_due" or not (failures.pool or failures.stale()):
             return [("timer", ())]  # (only a beacon instant's rejoins draw members)
         saved = self.save()
         self.chooser.asked = []
@@ -366,7 +358,7 @@ class World:
         if transition[0] == "deliver":
             _, s, r = transition
             msg = self.network.pop((s, r))
-            model._deliver(msg)  # (mail to a gone agent is lost there, section 11)
+            model.deliver_message(msg)  # (mail to a gone agent is lost there, section 11)
             model.after_batch()
             return [f"deliver {msg.signal} {s}->{r}"]
         if transition[0] == "timer":
@@ -379,8 +371,7 @@ class World:
                 raise ValueError(f"{kind} of agent {uid} cannot strike here")
             self.faults_used += 1
             model.failures.request(kind, self.by_id[uid])  # strikes at once (model.failures)
-            model._deliver_orders()
-            model._maybe_next_arrival()
+            model.after_call()
             return [f"{kind} {uid} at t={model.time:g}"]
         _, g, choice = transition
         if g != self.next_group:
@@ -459,12 +450,12 @@ class World:
             gone,
             beacons,
             tuple(label[a.unique_id] for a in f.pool),
-            len(f._open),
+            len(f.open_heals),
             len(f.requests),
-            tuple((rel(t), label[a.unique_id]) for t, a, _ in f._notices),
-            rel(f._check_scheduled),
-            rel(f._watch_at),
-            sorted((label[k], sorted(label[u] for u in v)) for k, v in f._told.items()),
+            tuple((rel(t), label[a.unique_id]) for t, a, _ in f.notices_due),
+            rel(f.timers[0]),
+            rel(f.timers[1]),
+            sorted((label[k], sorted(label[u] for u in v)) for k, v in f.told.items()),
             ages,
         )
 
