@@ -358,10 +358,12 @@ class Failures:
                 return
 
     def _leave_due(self, leaver: FormationAgent, agent: FormationAgent) -> bool:
-        """The leaver's Leave to this neighbour is still in flight."""
+        """The leaver's Leave to this neighbour is still in flight (a baseline's leave heals
+        its own way: its neighbours are always left to it)."""
+        if self.model.protocol != "thesis":
+            return True
         return any(
-            m.sender is leaver and m.receiver is agent and m.signal is Signal.LEAVE
-            for m, _ in self.model.network.in_flight()
+            m.sender is leaver and m.receiver is agent for m, _ in self.model.network.in_flight()
         )
 
     def _links_clean(self, agent: FormationAgent) -> bool:
