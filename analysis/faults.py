@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from pandas.api.typing import DataFrameGroupBy
 
 from analysis.load import Results
 from analysis.render import Block
@@ -100,6 +101,18 @@ def _order(table: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def _outcomes(grouped: DataFrameGroupBy) -> dict[str, pd.Series]:
+    """The columns every fault table opens with: runs, outcomes and heal time."""
+    return {
+        "runs": grouped.size(),
+        "healed": grouped["healed"].sum().astype(int),
+        "partitions": grouped["partition"].sum().astype(int),
+        "silently wrong": grouped["silently_wrong"].sum().astype(int),
+        "heal time, mean": grouped["heal_time"].mean(),
+        "heal time, max": grouped["heal_time_max"].max(),
+    }
+
+
 def cell_table(results: Results, keys: list[str] | None = None) -> pd.DataFrame:
     """Per cell (target, shape, loss, moment, n by default): outcomes, heal time and messages,
     and the messages against the same cell with the fault at rest and without a fault."""
@@ -109,12 +122,7 @@ def cell_table(results: Results, keys: list[str] | None = None) -> pd.DataFrame:
     grouped = faults.groupby(keys)
     table = pd.DataFrame(
         {
-            "runs": grouped.size(),
-            "healed": grouped["healed"].sum().astype(int),
-            "partitions": grouped["partition"].sum().astype(int),
-            "silently wrong": grouped["silently_wrong"].sum().astype(int),
-            "heal time, mean": grouped["heal_time"].mean(),
-            "heal time, max": grouped["heal_time_max"].max(),
+            **_outcomes(grouped),
             "messages, mean": grouped["messages_total"].mean(),
             "heal + rejoin messages, mean": grouped["heal_and_rejoin_messages"].mean(),
             "repaired locally": grouped["heals_local"].sum() / grouped["heals"].sum(),
@@ -169,12 +177,7 @@ def during_table(results: Results) -> pd.DataFrame:
     grouped = faults.groupby(["fail_at", "heal_during"])
     table = pd.DataFrame(
         {
-            "runs": grouped.size(),
-            "healed": grouped["healed"].sum().astype(int),
-            "partitions": grouped["partition"].sum().astype(int),
-            "silently wrong": grouped["silently_wrong"].sum().astype(int),
-            "heal time, mean": grouped["heal_time"].mean(),
-            "heal time, max": grouped["heal_time_max"].max(),
+            **_outcomes(grouped),
             "heal + rejoin messages, mean": grouped["heal_and_rejoin_messages"].mean(),
             "repaired locally": grouped["heals_local"].mean(),
         }

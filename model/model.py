@@ -367,11 +367,9 @@ class FormationModel(Model):
 
     def _arrive(self, selector: Selector) -> None:
         """A free agent appears next to a member and discovers it (row b)."""
-        if not self.members:  # the formation dissolved and is not founded again yet
-            agent = self.engine.agent_class(self, self.leader_agent.position.copy())
-            agent.join_index, agent.arrival_time = self.ledger.arrivals, self.time
-            self.ledger.arrivals += 1
-            self.ledger.dissolve(agent)  # it waits with the dissolved ones (section 11)
+        if not self.members:  # dissolved, not founded again yet: it waits with the others
+            nobody = self.leader_agent  # (free now: discover files the newcomer to rejoin)
+            self.discover(self.engine.agent_class(self, nobody.position.copy()), nobody)
             return
         member = self.resolve(selector)
         angle = float(self.rng.uniform(0.0, 2.0 * math.pi))
@@ -764,7 +762,8 @@ class FormationModel(Model):
         }
         snap["joins"] = joins
         snap["heals"] = [dict(h) for h in self.failures.heals]
-        partition = self.failures.partition()
+        partition = self.failures.partition(snap["at_rest"])
+        snap["metrics"]["partitions"] = 0 if partition is None else len(partition["pieces"])
         if partition is not None:  # never silently two formations (section 11)
             snap["partition"] = partition
         if not snap["at_rest"]:  # why not, in one line (docs/protocol.md section 8)

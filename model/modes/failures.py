@@ -340,31 +340,27 @@ class Failures:
         kinds &= {"join", "balance", "switch", "heal"}
         return "+".join(sorted(kinds)) or "rest"
 
+    def _in_flight(self, sender: FormationAgent, receiver: FormationAgent) -> bool:
+        """Mail from the one to the other is still on its way."""
+        return any(
+            m.sender is sender and m.receiver is receiver for m, _ in self.model.network.in_flight()
+        )
+
     def _link_clean(self, gone: FormationAgent, agent: FormationAgent) -> bool:
         """Nothing in flight between them and nothing lost: their beacons' counts agree."""
         if agent.unique_id in gone.lost_to or gone.unique_id in agent.lost_to:
             return False
-        pair = {id(gone), id(agent)}
-        for msg, _ in self.model.network.in_flight():
-            if msg.sender is not None and {id(msg.sender), id(msg.receiver)} == pair:
-                return False
-        return True
+        return not self._in_flight(gone, agent) and not self._in_flight(agent, gone)
 
     def check_link(self, gone: FormationAgent, agent: FormationAgent) -> None:
         """A Leave reaches a neighbour: mail it still has on the way to the leaver is lost."""
-        for msg, _ in self.model.network.in_flight():
-            if msg.sender is agent and msg.receiver is gone:
-                agent.lost_to.add(gone.unique_id)
-                return
+        if self._in_flight(agent, gone):
+            agent.lost_to.add(gone.unique_id)
 
     def _leave_due(self, leaver: FormationAgent, agent: FormationAgent) -> bool:
         """The leaver's Leave to this neighbour is still in flight (a baseline's leave heals
         its own way: its neighbours are always left to it)."""
-        if self.model.protocol != "thesis":
-            return True
-        return any(
-            m.sender is leaver and m.receiver is agent for m, _ in self.model.network.in_flight()
-        )
+        return self.model.protocol != "thesis" or self._in_flight(leaver, agent)
 
     def _links_clean(self, agent: FormationAgent) -> bool:
         return all(
@@ -585,15 +581,7 @@ class Failures:
             "rejoin_messages": sum(
                 model.network.cause_counts.get(("join", k), 0) for k in self.rejoins
             ),
-            "partitions": self.partitions(),
         }
-
-    def partitions(self) -> int:
-        """How many separate chains the members form at rest (0: one, none, or not at rest)."""
-        if not self.model.at_rest():
-            return 0  # (a splice splits the chain for a moment: only rest is judged)
-        pieces = self.pieces()
-        return len(pieces) if len(pieces) > 1 else 0
 
     def pieces(self) -> list[list[int]]:
         """The members' chains: the ids linked to each other, piece by piece."""
@@ -617,9 +605,10 @@ class Failures:
             found.append(sorted(piece))
         return found
 
-    def partition(self) -> dict[str, Any] | None:
-        """Which pieces the members fell into at rest and why, when they are not one chain."""
-        if not self.model.at_rest():
+    def partition(self, at_rest: bool) -> dict[str, Any] | None:
+        """Which pieces the members fell into at rest and why, when they are not one chain
+        (a splice splits the chain for a moment: only rest is judged)."""
+        if not at_rest:
             return None
         pieces = self.pieces()
         if len(pieces) < 2:
