@@ -242,6 +242,7 @@ S_FIRE, S_DELIVERED, S_DRAIN, S_DRAIN_NEXT, S_DRAIN_END = 0, 1, 2, 3, 4
 S_INTERNAL, S_INTERNAL_LOOP, S_INTERNAL_AFTER, S_END = 5, 6, 7, 8
 MAX_INTERNAL_FIRINGS = {max_internal}
 MARGIN = {margin}  # free message rows before a delivery: more than one delivery can use
+DRAW_MARGIN = {draw_margin}  # unused latency draws before a delivery (random latencies)
 NOT_COUNTED = np.array([{not_counted}], dtype=np.bool_)
 ROW_NONE_CODE = SIGNAL_NONE
 {helpers}
@@ -313,9 +314,9 @@ def grow(MP, FREE, HD, HS, HM, C):
     return MP2, FREE2, HD2, HS2, HM2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def kernel(mode, inject, stop, head_time, head_after, running, G, X, MP, FREE, HD, HS, HM, C, T,
-           SIGC, CJ, CB, CS, RECV, FIRED, LOG, LOGT, ROWS, ROWT, PDEF, ORDQ, LINK, rng,
+           SIGC, CJ, CB, CS, RECV, FIRED, LOG, LOGT, ROWS, ROWT, PDEF, ORDQ, LINK, DRAWS,
            latmodel):
     """Fire one injected message (mode 0), deliver batches up to ``stop`` (mode 1), or run
     the internal rows of agent ``inject`` (mode 2: switch orders just handed to it)."""
@@ -364,8 +365,12 @@ def kernel(mode, inject, stop, head_time, head_after, running, G, X, MP, FREE, H
             if C[HN] == 0:
                 break
             q = C[QH]  # the queue's head: 0 in a heap, the ring's start in a FIFO
-            if C[NFREE] < MARGIN + 16 * G[int(MP[HM[q], MRCV]), DQN]:
+            kept = 16 * G[int(MP[HM[q], MRCV]), DQN]
+            if C[NFREE] < MARGIN + kept:
                 status = ERR_ROOM  # (Python grows the message rows and calls again)
+                break
+            if latmodel != 0 and C[NDRAWN] + DRAW_MARGIN + kept > DRAWS.shape[0]:
+                status = ERR_DRAWS  # (Python draws more latencies and calls again)
                 break
             t = HD[q]
             if t > now:  # a new delivery instant: may it come before what Python runs next?
@@ -482,7 +487,7 @@ def kernel(mode, inject, stop, head_time, head_after, running, G, X, MP, FREE, H
                     FREE[C[NFREE]] = m
                     C[NFREE] += 1
                 # send the outbox in order (model.engine.network.Network.send)
-                if C[NFREE] < nob + 1:
+                if C[NFREE] < nob + 1 or (latmodel != 0 and C[NDRAWN] + nob > DRAWS.shape[0]):
                     status = ERR_FULL
                     break
                 for ob in range(nob):
@@ -503,10 +508,14 @@ def kernel(mode, inject, stop, head_time, head_after, running, G, X, MP, FREE, H
                     if latmodel == 0:
                         due = now + latency
                     else:
+                        # (drawn ahead by Python from the model's generator, in this order:
+                        # latency_draws.LatencyDraws)
+                        draw = DRAWS[C[NDRAWN]]
+                        C[NDRAWN] += 1
                         if latmodel == 1:
-                            draw = latency * (0.5 + rng.random())
+                            draw = latency * (0.5 + draw)
                         else:
-                            draw = max(floor, rng.exponential(latency))
+                            draw = max(floor, draw)
                         key = (a + 1) * 4294967296 + rcv
                         due = max(now + draw, LINK.get(key, now))
                         LINK[key] = due
@@ -653,6 +662,10 @@ def kernel(mode, inject, stop, head_time, head_after, running, G, X, MP, FREE, H
 #: MAX_INTERNAL_FIRINGS internal rows. Short of them the kernel returns ERR_ROOM at that safe
 #: point and the engine grows the rows; a firing that still runs out stops the run (ERR_FULL).
 MARGIN = 4096
+#: Unused latency draws the kernel wants before each delivery with random latencies (plus 16
+#: per kept message), by the same count (4 sends per firing, 1 + 32 firings: 132); short of
+#: them it returns ERR_DRAWS at that safe point and the engine draws more (draws.py).
+DRAW_MARGIN = 256
 
 
 def kernel_module_source() -> str:
@@ -667,6 +680,7 @@ def kernel_module_source() -> str:
         nslots=payload_rows(),
         max_internal=MAX_INTERNAL_FIRINGS,
         margin=MARGIN,
+        draw_margin=DRAW_MARGIN,
         not_counted=not_counted,
         helpers=helpers_source(),
         selector=textwrap.indent(selector_source(), " " * 16),

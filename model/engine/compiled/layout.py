@@ -1,6 +1,6 @@
 """The compiled engine's data layout: every state variable, payload field and code as an integer.
 
-Agents are rows of ``G`` (int64, one column per field below) and ``X`` (float64, the frame
+Agents are rows of ``G`` (int32, one column per field below) and ``X`` (float64, the frame
 offset); messages are rows of ``MP`` (float64: the payload fields, then the header). Enum
 values are coded by their order in the enum, sides as ``SIDE_LEFT``/``SIDE_RIGHT`` (``NOSIDE``
 for none), agent addresses as row numbers (``-1`` for none). The generated kernel
@@ -37,16 +37,20 @@ def code_of(member: Enum) -> int:
     return list(type(member)).index(member)
 
 
-#: Agent integer fields, the columns of G (state variables of section 3.3.1, then added state).
+#: Agent integer fields, the columns of G (int32): the thesis's state variables and what every
+#: delivery reads first (16 columns, one 64-byte cache line), then the leader's and the
+#: switch's own state. A row is AGENT_ROW columns wide (128 bytes), so each row starts a line.
 AGENT_FIELDS = (
     "SF", "R", "A", "RN", "B", "F",  # the thesis's state variables
     "LN", "RT",  # LeftN, RightN
-    "LC", "RC",  # the leader's join counters
-    "BUSY", "HELD", "SWITCHING", "PEND", "LCJ",  # busy_with, held, switching, pending_side ...
+    "BUSY", "HELD", "PEND",  # busy_with, held, pending_side
     "DQH", "DQT", "DQN",  # deferred mail: head, tail, count (linked through MNEXT)
-    "AWL", "AWR", "NORD", "TARGET", "HASOFF",  # awaiting per side, orders, switch target
+    "HASOFF", "SWITCHING",
+    "LC", "RC", "LCJ",  # the leader's join counters, its last counted join
+    "AWL", "AWR", "NORD", "TARGET",  # awaiting per side, orders, switch target
     "SCK",  # the switch order's cause number
 )  # fmt: skip
+AGENT_ROW = 32
 #: Payload fields, the first columns of MP (model.protocol.messages.Payload), then the header.
 PAYLOAD_FIELDS = (
     "PA", "PB", "PC", "PIL", "PIR", "PCOUNTED", "PSIDE", "PLN", "PRN", "PADDR",
@@ -59,7 +63,7 @@ COUNTERS = (
     "NLOG", "NROWS", "HN", "NFREE", "STEPS", "TICKS_RUN", "ERR", "ERR_AGENT", "ERR_SIGNAL",
     "ERR_SENDER", "INTERNAL_SENT", "PRUNE_AT", "DELIVERED",
     "OBS_MEMBERS", "OBS_BAL", "OBS_SWITCHES", "OBS_RUNNING", "QH",
-    "ORDH", "ORDT", "SWITCH_ORDERS",
+    "ORDH", "ORDT", "SWITCH_ORDERS", "NDRAWN",
 )  # fmt: skip
 #: Float values kept across calls (T, float64).
 TIMES = ("NOW", "LAST_DELIVERY", "TICK", "LATENCY", "FLOOR")
@@ -74,7 +78,7 @@ MET_ROLES = ("leader", "right_follower", "left_follower")
 LOG_JOIN, LOG_BALANCE = 0, 1
 LOG_WIDTH = 6  # kind, agent (join) or join index (balance), size before, role met, side; LOGT: time
 #: Status codes a kernel call returns.
-OK, ERR_NO_ROW, ERR_INTERNAL, ERR_UNSUPPORTED, ERR_ROOM, ERR_FULL = 0, 1, 2, 3, 4, 5
+OK, ERR_NO_ROW, ERR_INTERNAL, ERR_UNSUPPORTED, ERR_ROOM, ERR_FULL, ERR_DRAWS = 0, 1, 2, 3, 4, 5, 6
 
 CONSTANTS: dict[str, int] = {}
 for _prefix, _enum in ENUMS.items():
@@ -84,7 +88,7 @@ for _group in (AGENT_FIELDS, COUNTERS, TIMES):
     CONSTANTS.update({name: k for k, name in enumerate(_group)})
 CONSTANTS.update({name: k for k, name in enumerate(PAYLOAD_FIELDS + HEADER_FIELDS)})
 CONSTANTS.update(
-    NG=len(AGENT_FIELDS),
+    NG=AGENT_ROW,
     NP=len(PAYLOAD_FIELDS),
     NMF=len(PAYLOAD_FIELDS) + len(HEADER_FIELDS),
     NC=len(COUNTERS),
@@ -105,6 +109,7 @@ CONSTANTS.update(
     ERR_UNSUPPORTED=ERR_UNSUPPORTED,
     ERR_ROOM=ERR_ROOM,
     ERR_FULL=ERR_FULL,
+    ERR_DRAWS=ERR_DRAWS,
     MET_LEADER=0,
     MET_RIGHT=1,
     MET_LEFT=2,

@@ -16,10 +16,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from model.engine.compiled.generate import MARGIN
+from model.engine.compiled.draws import LatencyDraws
+from model.engine.compiled.generate import DRAW_MARGIN, MARGIN
 from model.engine.compiled.layout import (
     CAUSES,
     CONSTANTS,
+    ERR_DRAWS,
     ERR_INTERNAL,
     ERR_NO_ROW,
     ERR_ROOM,
@@ -60,6 +62,7 @@ class CompiledNetwork(Network):
         self._model = model
         self.state = state
         self.latency_model = LATENCY_CODES[latency_model]
+        self.draws = LatencyDraws(model.rng, self.latency_model, state.T[T_["LATENCY"]])
         self._event = None
         self.event_time = math.inf
         self.event_id = 0
@@ -259,20 +262,26 @@ class CompiledNetwork(Network):
                 state.C[C_[name]] = int(value)
         else:
             state.C[C_["OBS_MEMBERS"]] = -1  # (no row yet: the first tick writes one)
-        engine = model.engine
+        engine, draws, need = model.engine, self.draws, 2 * DRAW_MARGIN
         while True:
             while state.C[C_["NFREE"]] < 2 * MARGIN:
                 state.grow_messages(engine.grow)
+            values = draws.before(need)
+            state.C[C_["NDRAWN"]] = draws.used
             status = engine.kernel(
                 mode, inject, stop, head_time, head_after, int(bool(model.running)),
                 state.G, state.X, state.MP, state.FREE, state.HD, state.HS, state.HM, state.C,
                 state.T, state.SIGC, state.CJ, state.CB, state.CS, state.RECV, state.FIRED,
                 state.LOG, state.LOGT, state.ROWS, state.ROWT, state.PDEF, state.ORDQ,
-                state.LINK, model.rng, self.latency_model,
+                state.LINK, values, self.latency_model,
             )  # fmt: skip
-            if status != ERR_ROOM:
+            draws.after(int(state.C[C_["NDRAWN"]]))
+            if status == ERR_DRAWS:  # (at a safe point: before a delivery)
+                need = 2 * max(need, len(values) - draws.used)
+            elif status == ERR_ROOM:
+                state.grow_messages(engine.grow)  # (at a safe point: before a delivery)
+            else:
                 break
-            state.grow_messages(engine.grow)  # (at a safe point: before a delivery)
         self.calls += 1
         self._record()
         if status != OK:

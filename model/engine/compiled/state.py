@@ -50,12 +50,22 @@ def payload_defaults() -> np.ndarray:
     return row
 
 
+def aligned_full(shape: tuple[int, ...], fill: float, dtype: type) -> np.ndarray:
+    """A new array set to ``fill`` whose data starts on a 64-byte cache line."""
+    nbytes = int(np.prod(shape)) * np.dtype(dtype).itemsize
+    raw = np.empty(nbytes + 64, dtype=np.uint8)
+    start = -raw.ctypes.data % 64
+    out = raw[start : start + nbytes].view(dtype).reshape(shape)
+    out.fill(fill)
+    return out
+
+
 def _grown(array: np.ndarray, rows: int, fill: float = 0) -> np.ndarray:
     """The array with at least ``rows`` rows (doubling), new rows set to ``fill``."""
     if array.shape[0] >= rows:
         return array
     size = max(rows, 2 * array.shape[0])
-    out = np.full((size, *array.shape[1:]), fill, dtype=array.dtype)
+    out = aligned_full((size, *array.shape[1:]), fill, array.dtype)
     out[: array.shape[0]] = array
     return out
 
@@ -65,7 +75,7 @@ class KernelState:
 
     def __init__(self, agents: int, latency: float) -> None:
         rows = max(agents, 8)
-        self.G = np.full((rows, NG), -1, dtype=np.int64)
+        self.G = aligned_full((rows, NG), -1, np.int32)  # (each row starts a cache line)
         self.X = np.zeros((rows, 2))
         self.RECV = np.zeros(rows, dtype=np.int64)
         self.CJ = np.zeros(rows, dtype=np.int64)
