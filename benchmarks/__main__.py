@@ -3,6 +3,7 @@
 Run: .venv/bin/python -m benchmarks [--quick] [--sweep] [NAME ...]
   --quick  smaller sizes (a smoke check of the benchmarks themselves, seconds)
   --sweep  also (re)run the default sweep on 1 and 2 workers (about 7 minutes)
+  --huge   also the compiled engine at n = 100,000, one join at a time (about 10 minutes)
   NAME     only these modules (e.g. message_rate memory)
 """
 
@@ -14,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-FLAGS = ("--quick", "--sweep")
+FLAGS = ("--quick", "--sweep", "--huge")
 
 
 def modules() -> list[str]:

@@ -9,9 +9,12 @@ the first-run compile cost, and peak memory, each measured here.
 - the first run in a fresh checkout (numba compiles the generated kernel, in a child process
   with an empty numba cache) against a run with the cache filled;
 - peak memory (RSS) of the n = 10,000 run, in its fresh process, with the interpreter and
-  imports alone (numba and the kernel loaded, nothing run) as the runtime's own share.
+  imports alone (numba and the kernel loaded, nothing run) as the runtime's own share;
+- with ``--huge``: one-at-a-time joins at n = 100,000 (the one-sided wedge, 6.25 * 10^9
+  messages, every one delivered; about ten minutes), and the wave engine on the same run.
 
-Run: .venv/bin/python -m benchmarks compiled_engine   (or benchmarks/compiled_engine.py [--quick])
+Run: .venv/bin/python -m benchmarks compiled_engine   (or benchmarks/compiled_engine.py
+[--quick] [--huge])
 """
 
 from __future__ import annotations
@@ -107,11 +110,11 @@ from benchmarks.compiled_engine import concurrent, one_sided_wedge
 from model.engine.compiled.kernel import kernel_module
 kernel_module()
 imported = time.perf_counter() - t0
-kind, n = {kind!r}, {n!r}
+kind, n, engine = {kind!r}, {n!r}, {engine!r}
 t1 = time.perf_counter()
 model = None
 if kind != "baseline":
-    model = (one_sided_wedge if kind == "one-sided" else concurrent)(n, "compiled")
+    model = (one_sided_wedge if kind == "one-sided" else concurrent)(n, engine)
     model.run_to_rest()
 print(json.dumps({{
     "imported": imported,
@@ -122,13 +125,13 @@ print(json.dumps({{
 """
 
 
-def child(kind: str, n: int, cache_dir: str | None = None) -> dict:
+def child(kind: str, n: int, cache_dir: str | None = None, engine: str = "compiled") -> dict:
     """One case in a fresh interpreter (optionally with its own numba cache folder)."""
     env = dict(os.environ)
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = cache_dir
     out = subprocess.run(
-        [sys.executable, "-c", CHILD.format(root=str(ROOT), kind=kind, n=n)],
+        [sys.executable, "-c", CHILD.format(root=str(ROOT), kind=kind, n=n, engine=engine)],
         check=True, capture_output=True, text=True, cwd=ROOT, env=env,
     )  # fmt: skip
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -161,13 +164,29 @@ def large_and_memory(n: int) -> None:
     )
 
 
+def one_at_a_time(n: int) -> None:
+    """The one-sided wedge at n, every message delivered, in a fresh process; and the wave
+    engine (which computes each join's waves without sending their messages) on the same run."""
+    got = child("one-sided", n)
+    waves = child("one-sided", n, engine="waves")
+    print(
+        f"one at a time n={n:,} (one-sided wedge), engine compiled: {got['messages']:,} msgs "
+        f"in {got['run']:.1f} s ({got['run'] / 60:.1f} min, "
+        f"{got['run'] / got['messages'] * 1e9:.1f} ns/msg), peak RSS {got['rss_mb']:.0f} MB; "
+        f"engine waves: {waves['run']:.1f} s"
+    )
+
+
 def main() -> None:
-    """Print every figure (``--quick``: small sizes, a smoke check of this module)."""
+    """Print every figure (``--quick``: small sizes, a smoke check of this module; ``--huge``:
+    also one at a time at n = 100,000, about ten minutes)."""
     quick = "--quick" in sys.argv[1:]
     per_message(200 if quick else 1_000, with_messages=True)
     kernel_share(200 if quick else 1_000)
     large_and_memory(500 if quick else 10_000)
     first_run()
+    if "--huge" in sys.argv[1:]:
+        one_at_a_time(2_000 if quick else 100_000)
 
 
 if __name__ == "__main__":

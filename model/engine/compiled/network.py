@@ -47,6 +47,11 @@ SIGNALS = tuple(Signal)
 _NAMES = [str(s) for s in SIGNALS]
 _COUNTED = np.array([s not in NOT_MESSAGES for s in SIGNALS])
 _MP = {name: CONSTANTS[name] for name in CONSTANTS if name.startswith(("P", "M"))}
+#: The ledger's books and the last collected row, as the kernel's counters (in this order).
+_BOOKS = np.array([C_[name] for name in ("NMEMBERS", "BAL", "REASSIGN", "SWITCHES", "JL", "JR",
+                                          "SWITCH_ORDERS")])  # fmt: skip
+_OBSERVED = np.array([C_[name] for name in ("OBS_MEMBERS", "OBS_BAL", "OBS_SWITCHES",
+                                             "OBS_RUNNING")])  # fmt: skip
 REPORTED = ("members", "messages_total", "balance_maneuvers", "leader_reassignments",
             "switches", "joins_left", "joins_right")  # fmt: skip
 
@@ -244,22 +249,13 @@ class CompiledNetwork(Network):
         state.C[C_["NLOG"]] = 0
         state.C[C_["NROWS"]] = 0
         ledger = model.ledger
-        books = {
-            "NMEMBERS": len(ledger.members),
-            "BAL": ledger.balance_maneuvers,
-            "REASSIGN": ledger.leader_reassignments,
-            "SWITCHES": ledger.switches,
-            "JL": ledger.joins_left,
-            "JR": ledger.joins_right,
-            "SWITCH_ORDERS": ledger.switch_orders,
-        }
-        for name, value in books.items():
-            state.C[C_[name]] = value
+        state.C[_BOOKS] = (
+            len(ledger.members), ledger.balance_maneuvers, ledger.leader_reassignments,
+            ledger.switches, ledger.joins_left, ledger.joins_right, ledger.switch_orders,
+        )  # fmt: skip
         observed = model.last_observed
         if observed:
-            for name, value in zip(("OBS_MEMBERS", "OBS_BAL", "OBS_SWITCHES", "OBS_RUNNING"),
-                                   observed, strict=True):  # fmt: skip
-                state.C[C_[name]] = int(value)
+            state.C[_OBSERVED] = observed
         else:
             state.C[C_["OBS_MEMBERS"]] = -1  # (no row yet: the first tick writes one)
         engine, draws, need = model.engine, self.draws, 2 * DRAW_MARGIN
@@ -292,33 +288,35 @@ class CompiledNetwork(Network):
         state, model = self.state, self._model
         ledger = model.ledger
         C = state.C
-        for k in range(int(C[C_["NLOG"]])):
-            kind, x, size, role, side, _ = (int(v) for v in state.LOG[k])
+        nlog = int(C[C_["NLOG"]])
+        for (kind, x, size, role, side, _), at in zip(
+            state.LOG[:nlog].tolist(), state.LOGT[:nlog].tolist(), strict=True
+        ):
             if kind == LOG_JOIN:
                 assert size == len(ledger.members)
-                ledger.record_place(
-                    state.agents[x], SIDE_NAMES[side], MET_ROLES[role], at=float(state.LOGT[k])
-                )
+                ledger.record_place(state.agents[x], SIDE_NAMES[side], MET_ROLES[role], at=at)
             else:
                 record = ledger.joins.get(x)
                 if record is not None:
                     record["balanced"] = True
-        ledger.balance_maneuvers = int(C[C_["BAL"]])
-        ledger.switch_orders = int(C[C_["SWITCH_ORDERS"]])
-        ledger.switches = int(C[C_["SWITCHES"]])
-        ledger.leader_reassignments = int(C[C_["REASSIGN"]])
+        _, balances, reassignments, switches, _, _, orders = C[_BOOKS].tolist()
+        ledger.balance_maneuvers = balances
+        ledger.switch_orders = orders
+        ledger.switches = switches
+        ledger.leader_reassignments = reassignments
         leader = int(C[C_["LEADER"]])
         if leader >= 0:
             ledger.leader = state.agents[leader]
         rows = int(C[C_["NROWS"]])
         if rows:
             collector = model.datacollector
-            for k in range(rows):
-                values = dict(zip(REPORTED, (int(v) for v in state.ROWS[k]), strict=True))
+            written = state.ROWS[:rows].tolist()
+            for row, at in zip(written, state.ROWT[:rows].tolist(), strict=True):
+                values = dict(zip(REPORTED, row, strict=True))
                 values["time_to_rest"] = model.time_to_rest
-                collect_row(collector, float(state.ROWT[k]), values)
-            last = state.ROWS[rows - 1]
-            model.last_observed = (int(last[0]), int(last[2]), int(last[4]), model.running)
+                collect_row(collector, at, values)
+            last = written[-1]
+            model.last_observed = (last[0], last[2], last[4], model.running)
         fired = state.FIRED
         changed = np.flatnonzero(fired != self._fired_seen)
         if len(changed):

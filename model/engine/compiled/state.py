@@ -104,6 +104,7 @@ class KernelState:
         self.orders_given = 0
         self.LINK = Dict.empty(key_type=types.int64, value_type=types.float64)
         self.agents: list[CompiledAgent] = []
+        self._room = (0, 0)  # the agents and switch orders there is room for
 
     def new_slot(self, agent: CompiledAgent) -> int:
         """A row for a new agent (the arrays indexed by agent grow as needed)."""
@@ -114,6 +115,9 @@ class KernelState:
 
     def ensure(self, agents: int, switch_orders: int = 0) -> None:
         """Room for this many agents, their joins, switch orders, and what one call can log."""
+        if agents <= self._room[0] and switch_orders <= self._room[1]:
+            return  # (every call asks: most find the room there)
+        self._room = (max(agents, self._room[0]), max(switch_orders, self._room[1]))
         self.CS = _grown(self.CS, switch_orders + 8)
         self.G = _grown(self.G, agents, -1)
         self.X = _grown(self.X, agents)
