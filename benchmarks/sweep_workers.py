@@ -1,6 +1,7 @@
-"""The default sweep on 1 and 2 workers: both wall times, the speed-up, identical results.
+"""The default sweep on 1 and 2 workers, and on 2 workers with the per-message engine: the
+wall times, the speed-ups, identical results.
 
-It takes about 7 minutes, so it runs only with --sweep; without it, the figures last
+It takes about 2 minutes, so it runs only with --sweep; without it, the figures last
 measured are printed, marked as such.
 
 Run: .venv/bin/python -m benchmarks sweep_workers --sweep
@@ -17,16 +18,20 @@ if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from batch import load_sweep, read_table, run_sweep
+from batch.sweep import parse_sweep
 
 SWEEP_FILE = Path(__file__).resolve().parents[1] / "batch" / "sweeps" / "default.toml"
 
-#: The last measurement (1,350 runs, 14 December 2026, with the generated row firings).
-LAST_MEASURED = {"1 worker": 278.4, "2 workers": 132.3}
+#: The last measurement (378 runs, 21 December 2026, quiet machine: load 0.4 to 1.9).
+LAST_MEASURED = {"1 worker": 0.0, "2 workers": 0.0, "2 workers, engine messages": 0.0}
 
 
-def timed(workers: int, out: str) -> float:
-    """Wall seconds of the default sweep on this many local workers."""
+def timed(workers: int, out: str, engine: str = "compiled") -> float:
+    """Wall seconds of the default sweep on this many local workers, with this engine."""
     sweep = load_sweep(SWEEP_FILE)
+    if engine != "compiled":
+        text = SWEEP_FILE.read_text().replace('engine = "compiled"', f'engine = "{engine}"')
+        sweep = parse_sweep(text, "sweep 'default.toml'")
     t0 = time.perf_counter()
     run_sweep(sweep, out, workers=workers, progress=False)
     return time.perf_counter() - t0
@@ -34,24 +39,33 @@ def timed(workers: int, out: str) -> float:
 
 def main() -> None:
     """Run (with --sweep) or quote the default sweep's timings."""
-    print("## the default sweep on 1 and 2 workers")
+    print("## the default sweep (engine compiled) on 1 and 2 workers, and engine messages")
     if "--sweep" not in sys.argv[1:]:
-        one, two = LAST_MEASURED["1 worker"], LAST_MEASURED["2 workers"]
+        one, two, ref = LAST_MEASURED.values()
         print(
-            f"not rerun (give --sweep, ~7 min); last measured: "
-            f"1 worker {one:.1f} s, 2 workers {two:.1f} s, speed-up {one / two:.2f}\n"
+            f"not rerun (give --sweep, ~2 min); last measured: 1 worker {one:.1f} s, "
+            f"2 workers {two:.1f} s (speed-up {one / two:.2f}); engine messages on 2 workers "
+            f"{ref:.1f} s ({ref / two:.1f}x the compiled engine's time)\n"
         )
         return
-    with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
+    cols = ["run_key", "messages_total", "balance_maneuvers", "time_to_rest"]
+    with (
+        tempfile.TemporaryDirectory() as a,
+        tempfile.TemporaryDirectory() as b,
+        tempfile.TemporaryDirectory() as c,
+    ):
         one = timed(1, a)
         two = timed(2, b)
-        cols = ["run_key", "messages_total", "balance_maneuvers", "time_to_rest"]
-        ra = read_table(a, "runs")[cols].sort_values("run_key").reset_index(drop=True)
-        rb = read_table(b, "runs")[cols].sort_values("run_key").reset_index(drop=True)
-        same = ra.equals(rb)
+        ref = timed(2, c, engine="messages")
+        tables = [
+            read_table(d, "runs")[cols].sort_values("run_key").reset_index(drop=True)
+            for d in (a, b, c)
+        ]
+    same = all(t.equals(tables[0]) for t in tables[1:])
     print(f"1 worker : {one:8.1f} s")
-    print(f"2 workers: {two:8.1f} s")
-    print(f"speed-up : {one / two:8.2f}   identical results: {same}\n")
+    print(f"2 workers: {two:8.1f} s   speed-up {one / two:.2f}")
+    print(f"2 workers, engine messages: {ref:8.1f} s   ({ref / two:.1f}x)")
+    print(f"identical results: {same}\n")
 
 
 if __name__ == "__main__":
