@@ -110,11 +110,14 @@ from benchmarks.compiled_engine import concurrent, one_sided_wedge
 from model.engine.compiled.kernel import kernel_module
 kernel_module()
 imported = time.perf_counter() - t0
-kind, n, engine = {kind!r}, {n!r}, {engine!r}
+kind, n, engine, ahead = {kind!r}, {n!r}, {engine!r}, {ahead!r}
 t1 = time.perf_counter()
 model = None
 if kind != "baseline":
     model = (one_sided_wedge if kind == "one-sided" else concurrent)(n, engine)
+    if ahead is not None:
+        from model.engine.compiled.state import C_
+        model.engine.state.C[C_["PREFETCH"]] = ahead
     model.run_to_rest()
 print(json.dumps({{
     "imported": imported,
@@ -125,13 +128,18 @@ print(json.dumps({{
 """
 
 
-def child(kind: str, n: int, cache_dir: str | None = None, engine: str = "compiled") -> dict:
-    """One case in a fresh interpreter (optionally with its own numba cache folder)."""
+def child(
+    kind: str, n: int, cache_dir: str | None = None, engine: str = "compiled",
+    ahead: int | None = None,
+) -> dict:  # fmt: skip
+    """One case in a fresh interpreter (optionally with its own numba cache folder, or with
+    the kernel asking ``ahead`` deliveries ahead for the rows it will read: 0, never)."""
     env = dict(os.environ)
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = cache_dir
+    code = CHILD.format(root=str(ROOT), kind=kind, n=n, engine=engine, ahead=ahead)
     out = subprocess.run(
-        [sys.executable, "-c", CHILD.format(root=str(ROOT), kind=kind, n=n, engine=engine)],
+        [sys.executable, "-c", code],
         check=True, capture_output=True, text=True, cwd=ROOT, env=env,
     )  # fmt: skip
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -153,10 +161,12 @@ def large_and_memory(n: int) -> None:
     RSS; and the peak RSS of the interpreter and its imports alone (numba loaded)."""
     base = child("baseline", 0)
     got = child("concurrent", n)
+    blind = child("concurrent", n, ahead=0)
     print(
         f"concurrent arrivals n={n:,} (interval 1.0, random), engine compiled: "
         f"{got['messages']:,} msgs in {got['run']:.1f} s "
-        f"({got['run'] / got['messages'] * 1e9:.0f} ns/msg, whole run)"
+        f"({got['run'] / got['messages'] * 1e9:.0f} ns/msg, whole run); without asking "
+        f"ahead for the rows it reads (prefetch 0), right after: {blind['run']:.1f} s"
     )
     print(
         f"peak RSS at n={n:,}: {got['rss_mb']:.0f} MB, of which the interpreter and imports "

@@ -232,7 +232,10 @@ TEMPLATE = (
     '''# fmt: off
 # ruff: noqa
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 {constants}
 OUT = 0
@@ -420,6 +423,24 @@ def kernel(mode, inject, stop, head_time, head_after, running, G, X, MP, FREE, H
             C[HN] = n
             if latmodel == 0:
                 C[QH] = q + 1 if q + 1 < HD.shape[0] else 0
+                # the memory the next deliveries read, asked for ahead (in a FIFO they are the
+                # next ones): the message rows C[PREFETCH] places ahead, then the receiver's row
+                # of the one half as far; a deep queue's rows are no longer in any cache
+                far = C[PREFETCH]
+                if n > far > 0:
+                    j = q + far
+                    if j >= HD.shape[0]:
+                        j -= HD.shape[0]
+                    pm = HM[j]
+                    prefetch(MP, pm, 0)
+                    prefetch(MP, pm, 8)
+                    prefetch(MP, pm, 16)
+                    prefetch(MP, pm, NMF - 1)
+                if n > far // 2 > 0:
+                    j = q + far // 2
+                    if j >= HD.shape[0]:
+                        j -= HD.shape[0]
+                    prefetch(G, int(MP[HM[j], MRCV]), 0)
             elif n > 0:
                 kd = HD[n]
                 ks = HS[n]

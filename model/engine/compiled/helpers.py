@@ -7,7 +7,10 @@ marker below, so a change here changes the generated file and so its numba cache
 
 from __future__ import annotations
 
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from model.engine.compiled.layout import (
     ALIGNMENT_LEFT,
@@ -40,6 +43,27 @@ from model.engine.compiled.layout import (
 )
 
 # --- kernel helpers ---
+
+
+@intrinsic
+def prefetch(typingctx, array, row, column):
+    """Ask the CPU to bring ``array[row, column]``'s cache line in (no load, no wait)."""
+
+    def codegen(context, builder, signature, args):
+        kind = signature.args[0]
+        view = context.make_array(kind)(context, builder, args[0])
+        where = cgutils.get_item_pointer2(
+            context, builder, data=view.data, shape=cgutils.unpack_tuple(builder, view.shape),
+            strides=cgutils.unpack_tuple(builder, view.strides), layout=kind.layout,
+            inds=[args[1], args[2]], wraparound=False,
+        )  # fmt: skip
+        byte, word = ir.IntType(8).as_pointer(), ir.IntType(32)
+        hint = ir.FunctionType(ir.VoidType(), [byte, word, word, word])
+        fn = cgutils.get_or_insert_function(builder.module, hint, "llvm.prefetch.p0i8")
+        builder.call(fn, [builder.bitcast(where, byte), word(0), word(3), word(1)])  # read, keep
+        return context.get_dummy_value()
+
+    return types.void(array, row, column), codegen
 
 
 @njit(inline="never")

@@ -63,7 +63,7 @@ COUNTERS = (
     "NLOG", "NROWS", "HN", "NFREE", "STEPS", "TICKS_RUN", "ERR", "ERR_AGENT", "ERR_SIGNAL",
     "ERR_SENDER", "INTERNAL_SENT", "PRUNE_AT", "DELIVERED",
     "OBS_MEMBERS", "OBS_BAL", "OBS_SWITCHES", "OBS_RUNNING", "QH",
-    "ORDH", "ORDT", "SWITCH_ORDERS", "NDRAWN",
+    "ORDH", "ORDT", "SWITCH_ORDERS", "NDRAWN", "PREFETCH",
 )  # fmt: skip
 #: Float values kept across calls (T, float64).
 TIMES = ("NOW", "LAST_DELIVERY", "TICK", "LATENCY", "FLOOR")
