@@ -436,7 +436,7 @@ def kernel(mode, inject, stop, head_time, head_after, running, G, X, MP, FREE, H
                     prefetch(MP, pm, 8)
                     prefetch(MP, pm, 16)
                     prefetch(MP, pm, NMF - 1)
-                if n > far // 2 > 0:
+                if n > far // 2 > 0 and C[PREFETCH_RECEIVER]:
                     j = q + far // 2
                     if j >= HD.shape[0]:
                         j -= HD.shape[0]

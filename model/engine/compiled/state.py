@@ -36,7 +36,8 @@ if TYPE_CHECKING:
 NG, NMF, NP = CONSTANTS["NG"], CONSTANTS["NMF"], CONSTANTS["NP"]
 #: How many deliveries ahead the kernel asks for the message rows it will read (a FIFO queue
 #: only; half as far for the receivers' rows); 0 asks for nothing. Concurrent arrivals at
-#: n = 10,000 ran 1.2 to 3 times faster with it (docs/engines.md), one-at-a-time joins the same.
+#: n = 10,000 ran 1.1 to 3 times faster with it (docs/engines.md); one-at-a-time joins showed
+#: no difference beyond the machine's own swings.
 PREFETCH_AHEAD = 32
 ROW_WIDTH = 7  # a data-collection row: members, messages, balances, reassignments, switches, jl, jr
 LOG_WIDTH = CONSTANTS["LOG_WIDTH"]
@@ -99,6 +100,7 @@ class KernelState:
         self.C[C_["NFREE"]] = messages
         self.C[C_["LEADER"]] = -1
         self.C[C_["PREFETCH"]] = PREFETCH_AHEAD
+        self.C[C_["PREFETCH_RECEIVER"]] = 1  # (0: the message rows only)
         self.T = np.zeros(len(TIMES))
         self.T[T_["LATENCY"]] = latency
         self.T[T_["FLOOR"]] = latency * 1e-3  # (network.make_latency_sampler's floor)
