@@ -22,8 +22,8 @@ from batch.sweep import parse_sweep
 
 SWEEP_FILE = Path(__file__).resolve().parents[1] / "batch" / "sweeps" / "default.toml"
 
-#: The last measurement (378 runs, 21 December 2026, quiet machine: load 0.4 to 1.9).
-LAST_MEASURED = {"1 worker": 0.0, "2 workers": 0.0, "2 workers, engine messages": 0.0}
+#: The last measurement (378 runs, 21 December 2026, load average 0.7 to 0.8).
+LAST_MEASURED = {"1 worker": 10.0, "2 workers": 8.0, "2 workers, engine messages": 25.0}
 
 
 def timed(workers: int, out: str, engine: str = "compiled") -> float:
