@@ -222,3 +222,44 @@ def test_messages_in_flight_mid_run_are_the_same():
             )
         )
     assert runs[0] == runs[1] and runs[0]
+
+
+def test_a_call_that_collects_more_data_rows_than_it_has_room_for_grows_them():
+    # Regression (found by an outside review): one run-ahead call past many switch orders
+    # wrote more data-collection rows than ROWS held (24 here, 32 written), past its end
+    # (no bounds checks in the kernel: a corrupted heap, or an IndexError after the call).
+    orders = [
+        "column@5",
+        "wedge@5",
+        "column@5",
+        "line@7",
+        "wedge@7",
+        "column@10",
+        "line@13",
+        "column@13",
+        "wedge@13",
+        "column@16",
+        "wedge@18",
+        "line@18",
+        "column@18",
+        "line@18",
+        "wedge@18",
+        "line@18",
+        "column@18",
+        "wedge@18",
+        "line@18",
+        "wedge@18",
+        "line@18",
+        "column@18",
+        "wedge@20",
+        "column@20",
+        "line@20",
+        "column@20",
+        "line@22",
+        "wedge@22",
+    ]
+    messages, compiled = both(
+        n_agents=3, formation="wedge", switches=orders, arrival_interval=1.0, rng=4
+    )
+    assert len(compiled.datacollector.model_vars["members"]) > 24
+    assert_same(messages, compiled)

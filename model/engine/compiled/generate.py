@@ -246,6 +246,7 @@ S_INTERNAL, S_INTERNAL_LOOP, S_INTERNAL_AFTER, S_END = 5, 6, 7, 8
 MAX_INTERNAL_FIRINGS = {max_internal}
 MARGIN = {margin}  # free message rows before a delivery: more than one delivery can use
 DRAW_MARGIN = {draw_margin}  # unused latency draws before a delivery (random latencies)
+LOG_MARGIN = {log_margin}  # free ledger records before a delivery
 NOT_COUNTED = np.array([{not_counted}], dtype=np.bool_)
 ROW_NONE_CODE = SIGNAL_NONE
 {helpers}
@@ -375,9 +376,15 @@ def kernel(mode, inject, stop, head_time, head_after, running, G, X, MP, FREE, H
             if latmodel != 0 and C[NDRAWN] + DRAW_MARGIN + kept > DRAWS.shape[0]:
                 status = ERR_DRAWS  # (Python draws more latencies and calls again)
                 break
+            if C[NLOG] + LOG_MARGIN + kept > LOG.shape[0]:
+                status = ERR_ROWS  # (Python grows the records' rows and calls again)
+                break
             t = HD[q]
             if t > now:  # a new delivery instant: may it come before what Python runs next?
                 if t > stop or t > head_time or (t == head_time and not head_after):
+                    break
+                if C[NROWS] >= ROWS.shape[0]:  # (room for the data row this instant may write)
+                    status = ERR_ROWS
                     break
                 tick = T[TICK]
                 if tick <= t:  # the step ticks before it (model.step: a row when changed)
@@ -687,6 +694,11 @@ MARGIN = 4096
 #: per kept message), by the same count (4 sends per firing, 1 + 32 firings: 132); short of
 #: them it returns ERR_DRAWS at that safe point and the engine draws more (draws.py).
 DRAW_MARGIN = 256
+#: Free ledger records (LOG rows: joins, balances) the kernel wants before each delivery, by
+#: the same count (two records per firing at most); the data rows (ROWS), one per delivery
+#: instant at most, it wants one of. Short of either, ERR_ROWS at that safe point, and the
+#: engine doubles both (KernelState.grow_records).
+LOG_MARGIN = 256
 
 
 def kernel_module_source() -> str:
@@ -702,6 +714,7 @@ def kernel_module_source() -> str:
         max_internal=MAX_INTERNAL_FIRINGS,
         margin=MARGIN,
         draw_margin=DRAW_MARGIN,
+        log_margin=LOG_MARGIN,
         not_counted=not_counted,
         helpers=helpers_source(),
         selector=textwrap.indent(selector_source(), " " * 16),

@@ -78,7 +78,7 @@ MET_ROLES = ("leader", "right_follower", "left_follower")
 LOG_JOIN, LOG_BALANCE = 0, 1
 LOG_WIDTH = 6  # kind, agent (join) or join index (balance), size before, role met, side; LOGT: time
 #: Status codes a kernel call returns.
-OK, ERR_NO_ROW, ERR_INTERNAL, ERR_UNSUPPORTED, ERR_ROOM, ERR_FULL, ERR_DRAWS = 0, 1, 2, 3, 4, 5, 6
+OK, ERR_NO_ROW, ERR_INTERNAL, ERR_UNSUPPORTED, ERR_ROOM, ERR_FULL, ERR_DRAWS, ERR_ROWS = range(8)
 
 CONSTANTS: dict[str, int] = {}
 for _prefix, _enum in ENUMS.items():
@@ -110,6 +110,7 @@ CONSTANTS.update(
     ERR_ROOM=ERR_ROOM,
     ERR_FULL=ERR_FULL,
     ERR_DRAWS=ERR_DRAWS,
+    ERR_ROWS=ERR_ROWS,
     MET_LEADER=0,
     MET_RIGHT=1,
     MET_LEFT=2,

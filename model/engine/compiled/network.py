@@ -25,6 +25,7 @@ from model.engine.compiled.layout import (
     ERR_INTERNAL,
     ERR_NO_ROW,
     ERR_ROOM,
+    ERR_ROWS,
     ERR_UNSUPPORTED,
     LATENCY_CODES,
     LOG_JOIN,
@@ -276,6 +277,8 @@ class CompiledNetwork(Network):
                 need = 2 * max(need, len(values) - draws.used)
             elif status == ERR_ROOM:
                 state.grow_messages(engine.grow)  # (at a safe point: before a delivery)
+            elif status == ERR_ROWS:
+                state.grow_records()  # (at a safe point: before a delivery)
             else:
                 break
         self.calls += 1

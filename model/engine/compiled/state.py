@@ -15,7 +15,7 @@ import numpy as np
 from numba import types
 from numba.typed import Dict
 
-from model.engine.compiled.generate import MARGIN
+from model.engine.compiled.generate import LOG_MARGIN, MARGIN
 from model.engine.compiled.layout import (
     AGENT_FIELDS,
     CONSTANTS,
@@ -131,10 +131,18 @@ class KernelState:
         self.RECV = _grown(self.RECV, agents)
         self.CJ = _grown(self.CJ, agents)
         self.CB = _grown(self.CB, agents)
-        self.LOG = _grown(self.LOG, 2 * agents + 8)
-        self.LOGT = _grown(self.LOGT, 2 * agents + 8)
+        records = 2 * agents + 8 + 2 * LOG_MARGIN + 8 * switch_orders  # (a call's own firings)
+        self.LOG = _grown(self.LOG, records)
+        self.LOGT = _grown(self.LOGT, records)
         self.ROWS = _grown(self.ROWS, 2 * agents + 8)
         self.ROWT = _grown(self.ROWT, 2 * agents + 8)
+
+    def grow_records(self) -> None:
+        """Twice the rows for the ledger's records and the data rows (ERR_ROWS)."""
+        self.LOG = _grown(self.LOG, 2 * self.LOG.shape[0])
+        self.LOGT = _grown(self.LOGT, 2 * self.LOGT.shape[0])
+        self.ROWS = _grown(self.ROWS, 2 * self.ROWS.shape[0])
+        self.ROWT = _grown(self.ROWT, 2 * self.ROWT.shape[0])
 
     def grow_messages(self, grow: Callable) -> None:
         """Twice the message rows (the generated ``grow``, which keeps the free list)."""
