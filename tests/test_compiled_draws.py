@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from model import FormationModel
 from model.engine.compiled import draws as draws_module
 from model.engine.compiled.draws import LatencyDraws
 from model.engine.compiled.generate import DRAW_MARGIN
@@ -57,3 +58,19 @@ def test_a_call_that_runs_short_of_draws_asks_for_more_and_keeps_the_stream(monk
     )  # fmt: skip
     assert_same(*both(**params))
     assert max(asked) > 2 * DRAW_MARGIN  # (the kernel stopped short at a safe point, and went on)
+
+
+@pytest.mark.parametrize("latency_model", ["uniform", "exponential"])
+def test_a_generator_replaced_mid_run_is_the_one_drawn_from(latency_model):
+    # Regression (found by an outside review): the draws kept the generator the model had when
+    # it was built, so after Model.reset_rng the kernel's latencies came from the old stream.
+    runs = []
+    for engine in ("messages", "compiled"):
+        model = FormationModel(
+            engine=engine, n_agents=20, arrival_interval=1.0, latency_model=latency_model, rng=3
+        )
+        model.run_until(5.0)
+        model.reset_rng(7)
+        model.run_to_rest()
+        runs.append(model)
+    assert_same(*runs)

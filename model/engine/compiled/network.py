@@ -260,6 +260,7 @@ class CompiledNetwork(Network):
         else:
             state.C[C_["OBS_MEMBERS"]] = -1  # (no row yet: the first tick writes one)
         engine, draws, need = model.engine, self.draws, 2 * DRAW_MARGIN
+        draws.rng = model.rng  # (Model.reset_rng, or an assignment, may have replaced it)
         while True:
             while state.C[C_["NFREE"]] < 2 * MARGIN:
                 state.grow_messages(engine.grow)
