@@ -30,7 +30,10 @@ def timed(workers: int, out: str, engine: str = "compiled") -> float:
     """Wall seconds of the default sweep on this many local workers, with this engine."""
     sweep = load_sweep(SWEEP_FILE)
     if engine != "compiled":
-        text = SWEEP_FILE.read_text().replace('engine = "compiled"', f'engine = "{engine}"')
+        text = SWEEP_FILE.read_text()
+        if 'engine = "compiled"' not in text:
+            raise ValueError(f'{SWEEP_FILE.name}: no engine = "compiled" line to replace')
+        text = text.replace('engine = "compiled"', f'engine = "{engine}"')
         sweep = parse_sweep(text, "sweep 'default.toml'")
     t0 = time.perf_counter()
     run_sweep(sweep, out, workers=workers, progress=False)

@@ -25,7 +25,7 @@ class LatencyDraws:
     """The latency draws one model's kernel reads, kept in step with the model's generator."""
 
     def __init__(self, rng: np.random.Generator, latency_code: int, latency: float) -> None:
-        self.rng = rng
+        self.rng = rng  # (the network sets it to the model's at every call: it may be replaced)
         self.code = latency_code  # 0 constant (no draws), 1 uniform, 2 exponential
         self.latency = latency
         self.values = np.zeros(0)  # the draws ahead: values[used:] are not used yet
@@ -43,10 +43,9 @@ class LatencyDraws:
             return self.values
         state = self.rng.bit_generator.state
         if self._twin is None or state != self._expected:  # (first call, or drawn from since)
-            if self._twin is None or type(self._twin.bit_generator) is not type(
-                self.rng.bit_generator
-            ):
-                self._twin = np.random.Generator(type(self.rng.bit_generator)())
+            kind = type(self.rng.bit_generator)
+            if self._twin is None or type(self._twin.bit_generator) is not kind:
+                self._twin = np.random.Generator(kind())
             self._twin.bit_generator.state = state
             self._expected = state
             self.values, self.used = self._draw(self._twin, max(CHUNK, need)), 0

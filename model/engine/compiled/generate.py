@@ -537,7 +537,7 @@ def kernel(mode, inject, stop, head_time, head_after, running, G, X, MP, FREE, H
                         due = now + latency
                     else:
                         # (drawn ahead by Python from the model's generator, in this order:
-                        # latency_draws.LatencyDraws)
+                        # draws.LatencyDraws)
                         draw = DRAWS[C[NDRAWN]]
                         C[NDRAWN] += 1
                         if latmodel == 1:
