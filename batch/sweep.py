@@ -40,6 +40,7 @@ from typing import Any
 from batch.cost import expected_cost
 from model import FormationModel
 from model import params as keywords
+from model.modes.script import MAX_NESTING, check_nesting
 
 TOP_KEYS = (
     *("description", "seeds", "seeds_by", "time_limit", "max_time", "parameters", "exclude"),
@@ -245,6 +246,12 @@ def parse_sweep(text: str, name: str = "sweep") -> Sweep:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{name}: not valid TOML ({exc})") from None
+    except RecursionError:
+        raise ValueError(
+            f"{name}: arrays and tables nested deeper than TOML reading allows; expected a "
+            "table of parameters with lists of values"
+        ) from None
+    check_nesting(data, name, MAX_NESTING + 2)
     unknown = sorted(set(data) - set(TOP_KEYS))
     if unknown:
         raise ValueError(f"{name}: unknown key {unknown[0]!r}; allowed: {', '.join(TOP_KEYS)}")
@@ -276,6 +283,7 @@ def parse_sweep(text: str, name: str = "sweep") -> Sweep:
             raise ValueError(f"{where} is an empty list: nothing to run")
         for i, v in enumerate(values):
             _check_value(key, v, f"{where}[{i}]" if len(values) > 1 else where)
+        _check_distinct(values, where)
         grid[key] = values
     formations = grid.get("formation", [DEFAULTS["formation"]])
     for formation, script in itertools.product(formations, grid.get("switches", [()])):
@@ -291,6 +299,17 @@ def parse_sweep(text: str, name: str = "sweep") -> Sweep:
     sweep = Sweep(name, description, grid, seeds, limit, horizon, text, seeds_by, exclude)
     _check_combinations(sweep)  # (seeds_of raises if two seeds_by entries disagree on a run)
     return sweep
+
+
+def _check_distinct(values: list[Any], where: str) -> None:
+    """Each value of a parameter once: two equal values (1 and 1.0) would be one run twice."""
+    for i, value in enumerate(values):
+        for j in range(i):
+            if values[j] == value:
+                raise ValueError(
+                    f"{where}: {values[j]!r} and {value!r} are the same value (items {j} and "
+                    f"{i}); give each value once"
+                )
 
 
 def _parse_seeds_by(

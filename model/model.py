@@ -42,7 +42,14 @@ from model.modes.script import (
 )
 from model.modes.spatial import Spatial, check_spatial
 from model.modes.timeline import Timeline
-from model.params import WITHOUT_EVENTS, annotations, docstring, resolve, signature
+from model.params import (
+    WITHOUT_EVENTS,
+    annotations,
+    check_value,
+    docstring,
+    resolve,
+    signature,
+)
 from model.protocol.agents import FormationAgent
 from model.protocol.baselines import check_protocol, make_controller
 from model.protocol.controller import Controller, ProtocolError
@@ -334,7 +341,7 @@ class FormationModel(Model):
             script = parse_events(events)
         else:
             n = WITHOUT_EVENTS["n_agents"] if n_agents is None else n_agents
-            check_number(n, "n_agents", minimum=1, integer=True)
+            check_value("n_agents", n)  # (the table's check: at most MAX_AGENTS)
             policy = WITHOUT_EVENTS["arrival"] if arrival is None else arrival
             script = generated_arrivals(int(n), policy, interval)
         if isinstance(switches, str):
@@ -626,6 +633,14 @@ class FormationModel(Model):
         if self.spatial is not None and now < self.spatial.motion_end < wake:
             wake = self.spatial.motion_end
         return wake
+
+    def run_for(self, duration: float) -> None:
+        """Run the model for ``duration`` time units (a finite number >= 0)."""
+        super().run_for(check_number(duration, "run_for duration"))
+
+    def run_until(self, end_time: float) -> None:
+        """Run the model until ``end_time`` (a finite number >= 0; a past time does nothing)."""
+        super().run_until(check_number(end_time, "run_until end_time"))
 
     def _advance_time(self, until: float) -> None:
         """Mesa's clock advance (step, run_until, run_for), run by the model's event loop."""

@@ -24,6 +24,8 @@ from model.modes.script import (
     DEPARTURE_TARGETS,
     FAIL_AT,
     FORMATIONS,
+    MAX_AGENTS,
+    check_nesting,
     check_number,
     parse_events,
     parse_formation,
@@ -72,6 +74,8 @@ def number(
     optional: bool = False,
     clock: bool = False,
     scale: bool = False,
+    maximum: float | None = None,
+    why: str = "",
 ) -> Callable[[Any, str], object]:
     """A check: a finite number at or above (strict: above) a minimum (or None, if optional);
     with ``clock``, a time the clock can count; with ``scale``, a length or speed in range."""
@@ -79,7 +83,9 @@ def number(
     def check(value: Any, where: str) -> object:
         if value is None and optional:
             return value
-        value = check_number(value, where, minimum=minimum, strict=strict, integer=integer)
+        value = check_number(
+            value, where, minimum=minimum, strict=strict, integer=integer, maximum=maximum, why=why
+        )
         if clock:
             check_clock(value, where)
         if scale:
@@ -150,7 +156,9 @@ def _on_off(text: str) -> bool:
 #: The model's keywords, in the order of FormationModel's signature.
 KEYWORDS: tuple[Keyword, ...] = (
     Keyword("n_agents", None, "N, all agents, the initial leader included (11 without events)",
-            number(minimum=1, integer=True, optional=True), "--agents", int, in_scenario=True,
+            number(minimum=1, integer=True, optional=True, maximum=MAX_AGENTS,
+                   why="every arrival is built up front: more would exhaust memory"),
+            "--agents", int, in_scenario=True,
             without_events=11,
             hint="int | None"),
     Keyword("formation", "wedge", "the initial formation F", formation, "--formation",
@@ -320,6 +328,8 @@ def resolve(given: Mapping[str, Any], positional: Sequence[Any] = ()) -> Any:
     twice = [name for name in named if name in given]
     if twice:
         raise ValueError(f"{twice[0]} given both by position and as a keyword: give it once")
+    for name, value in {**named, **given}.items():
+        check_nesting(value, name)
     return Params(**named, **given)
 
 

@@ -7,7 +7,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from model.modes.script import parse_events
+from model.modes.script import MAX_NESTING, check_nesting, parse_events
 from model.params import SCENARIO_KEYS
 
 
@@ -29,8 +29,14 @@ def read_scenario(source: Mapping[str, Any] | str | Path) -> dict[str, Any]:
             raise ValueError(
                 f"{where}: not valid JSON (line {exc.lineno} column {exc.colno}: {exc.msg})"
             ) from None
+        except RecursionError:
+            raise ValueError(
+                f"{where}: lists and objects nested deeper than JSON reading allows; expected "
+                "flat keyword values and a list of events"
+            ) from None
     else:
         data = source
+    check_nesting(data, where, MAX_NESTING + 1)
     if not isinstance(data, Mapping):
         raise ValueError(f"{where}: expected a JSON object with formation and events")
     unknown = sorted(set(data) - set(SCENARIO_KEYS))

@@ -119,6 +119,9 @@ def test_run_keys_are_stable_across_processes():
         ("[parameters]\narrival = ['random']\n[seeds_by.arrival]\nleader = 1\n", "'leader'"),
         ("[parameters]\narrival = ['leader']\n[seeds_by.arrival]\nleader = 0\n", "seeds 0"),
         ("seeds_by = 3\n", "seeds_by 3"),
+        ("[parameters]\nlatency = [1, 1.0]\n", "1 and 1.0 are the same value"),
+        ("[parameters]\nlatency = " + "[" * 5000 + "]" * 5000 + "\n", "nested deeper"),
+        ("[parameters]\nn_agents = [3, 10000000]\n", "at most 1,000,000"),
         (
             "[parameters]\narrival = 'leader'\nformation = 'line'\n"
             "[seeds_by.arrival]\nleader = 1\n[seeds_by.formation]\nline = 2\n",

@@ -86,6 +86,8 @@ BAD_RUNS = [
     pytest.param(["--switch", "line@x"], "line@x", id="switch-time-not-a-number"),
     pytest.param(["--scenario", "{bad}"], "bad.json", id="scenario-malformed-json"),
     pytest.param(["--scenario", "{good}", "--agents", "3"], "--agents", id="scenario-and-agents"),
+    pytest.param(["--agents", "1000000000"], "at most 1,000,000", id="agents-beyond-the-bound"),
+    pytest.param(["--scenario", "{deep}"], "nested deeper", id="scenario-nested-100000-deep"),
 ]
 
 
@@ -93,9 +95,12 @@ BAD_RUNS = [
 def test_bad_run_input_exits_2_with_one_line_and_no_output(tmp_path, args, named):
     (tmp_path / "bad.json").write_text(MALFORMED_JSON, encoding="utf-8")
     (tmp_path / "good.json").write_text(json.dumps(EXAMPLE_SCENARIO), encoding="utf-8")
+    deep = '{"formation": "wedge", "events": ' + "[" * 100_000 + "]" * 100_000 + "}"
+    (tmp_path / "deep.json").write_text(deep, encoding="utf-8")
     inputs = files_under(tmp_path)
     out = tmp_path / "out.png"
-    args = [a.format(bad=tmp_path / "bad.json", good=tmp_path / "good.json") for a in args]
+    names = {k: tmp_path / f"{k}.json" for k in ("bad", "good", "deep")}
+    args = [a.format(**names) for a in args]
     result = run_cli("run", *args, "--png", out)
     assert result.returncode == 2, result.stderr
     assert "Traceback" not in result.stderr

@@ -57,6 +57,16 @@ BAD_KEYWORDS = [
     ),
     pytest.param({"n_agents": 0}, fragments("n_agents 0", "integer >= 1"), id="n-agents-zero"),
     pytest.param(
+        {"n_agents": 10**9},
+        fragments("n_agents 1000000000", "at most 1,000,000", "built up front"),
+        id="n-agents-beyond-the-bound",
+    ),
+    pytest.param(
+        {"events": [[[[[[[[[[[[[[[[[[[[{"t": 0, "arrive": "leader"}]]]]]]]]]]]]]]]]]]]]},
+        fragments("events", "nested more than 16 deep"),
+        id="events-nested-20-deep",
+    ),
+    pytest.param(
         {"n_agents": -3}, fragments("n_agents -3", "integer >= 1"), id="n-agents-negative"
     ),
     pytest.param(
@@ -382,3 +392,21 @@ def test_moving_formation_travels_along_its_heading():
     dy = leader["pos"][1] - still_leader["pos"][1]
     assert dx == pytest.approx(0.0, abs=1e-9)
     assert dy == pytest.approx(travelled)
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), -1, "3", None, True])
+@pytest.mark.parametrize("method", ["run_for", "run_until"])
+def test_run_for_and_run_until_refuse_what_is_no_time(method, value):
+    model = FormationModel(n_agents=3, rng=0)
+    with pytest.raises(ValueError, match=f"{method} .* expected a number >= 0") as excinfo:
+        getattr(model, method)(value)
+    assert_one_line(excinfo)
+    assert model.time == 0.0
+
+
+def test_a_scenario_nested_beyond_what_json_reads_is_one_line(tmp_path):
+    path = tmp_path / "deep.json"
+    path.write_text('{"formation": "wedge", "events": ' + "[" * 100_000 + "]" * 100_000 + "}")
+    with pytest.raises(ValueError, match="nested deeper than JSON reading allows") as excinfo:
+        FormationModel.from_scenario(path)
+    assert_one_line(excinfo)

@@ -113,3 +113,28 @@ def first_at_or_after(x: float, target: float) -> tuple[int, float]:
         k += 1
         t = add_ones(x, k)
     return k, t
+
+
+def instants_at_or_before(t: float, period: float) -> int:
+    """The index k of the last instant ``k * period`` (as a float product) at or before ``t``.
+
+    ``floor(t / period)`` alone is off by one where the division rounds: 66.9 / 0.3 gives
+    222.99999999999997 although 223 * 0.3 is 66.9. The product is the instant the model
+    schedules, so the index is corrected against it.
+    """
+    k = math.floor(t / period)
+    while k * period > t:
+        k -= 1
+    while (k + 1) * period <= t:
+        k += 1
+    return k
+
+
+def next_instant(t: float, period: float) -> float:
+    """The first instant ``k * period`` strictly after ``t`` (``period > 0``)."""
+    return (instants_at_or_before(t, period) + 1) * period
+
+
+def last_instant(t: float, period: float) -> float:
+    """The last instant ``k * period`` at or before ``t``."""
+    return instants_at_or_before(t, period) * period

@@ -32,11 +32,21 @@ from model.engine.mesa_compat import (
     time_setter,
     user_step,
 )
+from model.protocol.controller import ProtocolError
 
 if TYPE_CHECKING:
     from model.model import FormationModel
 
 INFINITY = float("inf")
+#: How many events may run at one instant before the run is taken for stuck there: far more
+#: than any run asks (every arrival of a run may come at one instant: they are added).
+SAME_INSTANT_LIMIT = 100_000
+#: Events between two looks at the wall clock inside one time unit.
+DEADLINE_EVERY = 1024
+
+
+class StuckError(ProtocolError):
+    """The clock stands: event after event at one instant, past any run's need (a livelock)."""
 
 
 class EventLoop:
@@ -127,6 +137,8 @@ class EventLoop:
         skippable = interval == 1.0 and not (user_code or observed or log_steps)
         clean = False  # a tick has run and no event since: the next ticks would repeat it
         wake = INFINITY  # (when clean) the first time-bound change after that tick
+        same = 0  # events run since the clock last moved
+        same_limit = SAME_INSTANT_LIMIT + getattr(model, "n_arrivals", 0)
         while True:
             head = drop_canceled(mesa_events) if mesa_events else None
             head_time = INFINITY if head is None else head.time
@@ -188,10 +200,18 @@ class EventLoop:
                 at = best[0]  # (at or before until: something is, or the branch above ran)
             if now != at:
                 now = at
+                same = 0
                 if observed:
                     model.time = at
                 else:
                     set_time(at)
+            else:
+                same += 1
+                if not same % DEADLINE_EVERY:
+                    if same > same_limit:
+                        raise StuckError(_stuck(now, same, kind, head))
+                    if deadline is not None and perf_counter() > deadline:
+                        return False
             if kind == 2:
                 if skippable and getattr(network, "run_ahead", False):
                     # The compiled engine takes every delivery instant before the next thing
@@ -257,3 +277,16 @@ class EventLoop:
             return now + 1
         _, stop = first_at_or_after(now, change)
         return stop if stop > now else now + 1
+
+
+def _stuck(now: float, count: int, kind: int, head: object) -> str:
+    """One line naming the instant a run is stuck at and what keeps running there."""
+    what = {1: "the step tick", 2: "message deliveries"}.get(kind)
+    if what is None:
+        callback = getattr(head, "fn", None)
+        fn = callback() if callable(callback) else None
+        what = getattr(fn, "__qualname__", None) or repr(head)
+    return (
+        f"the run is stuck at model time {now!r}: {count} events at that one instant with the "
+        f"clock standing (a livelock; the last: {what})"
+    )

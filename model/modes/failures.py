@@ -18,7 +18,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from model.engine.clock import check_clock
+from model.engine.clock import check_clock, instants_at_or_before, last_instant, next_instant
 from model.modes.script import DEPARTURE_TARGETS, Selector, check_number
 from model.protocol.messages import Message, Payload
 from model.protocol.state import Alignment, Balance, NeighbourRole, Role, Signal, Status
@@ -103,6 +103,7 @@ class Failures:
         self.free_failures = 0  # newcomers that failed before their place was settled
         self.dissolved = 0  # members that dissolved (their piece could not heal locally)
         self.reseeds = 0  # times the dissolved agents founded the formation anew
+        self.orders_by_reseed = 0  # switch orders no wave carried out: a reseed took their shape
         self.rejoins: set[int] = set()  # join indices of dissolved agents meeting it again
         self.pool: list[FormationAgent] = []  # dissolved agents waiting to meet the formation
         self._open: list[dict[str, Any]] = []
@@ -121,8 +122,11 @@ class Failures:
 
     @property
     def busy(self) -> bool:
-        """A heal is under way, a failure or leave is still to happen, or an agent to rejoin."""
-        return bool(self._open or self.requests or self.pool or self._notices)
+        """A heal is under way, a failure or leave is still to happen, an agent to rejoin, or
+        a beacon instant due at which an agent relying on a lost one notices."""
+        return bool(
+            self._open or self.requests or self.pool or self._notices or self._watch_at < math.inf
+        )
 
     @property
     def open_heals(self) -> list[dict[str, Any]]:
@@ -226,7 +230,14 @@ class Failures:
                 self._watch()  # a member came to rely on a lost one (in what it just received)
         # A heal closes on the protocol's state: messages, notices and its own timed moves.
         # Searchers and detours move below the protocol and never hold it open (section 10).
-        if self._open and not self._notices and not self.pool and model.network.idle:
+        # (nor while a beacon instant is due: an agent relies on a lost one and will notice)
+        if (
+            self._open
+            and not self._notices
+            and not self.pool
+            and self._watch_at == math.inf
+            and model.network.idle
+        ):
             if model.rest.moving():
                 self._schedule_check(model.rest.motion_end)
                 return
@@ -370,7 +381,7 @@ class Failures:
     def _schedule_silence(self, agent: FormationAgent, cause: tuple[str, int]) -> None:
         """Its listeners notice at the first beacon deadline missed after the failure."""
         period = self.beacon_period
-        last_beacon = math.floor(self.model.time / period) * period
+        last_beacon = last_instant(self.model.time, period)
         deadline = last_beacon + self.beacon_timeout
         self._notices.append((deadline, agent, cause))
         self.model.schedule_event(self._notice_due, at=deadline)
@@ -415,8 +426,13 @@ class Failures:
                 continue
             for other in _relied_on(agent):
                 uid = other.unique_id
-                if uid in noticed or (uid in agent.dead and other is not agent.awaits):
-                    continue  # (taken for gone already; but what it awaits from it never comes)
+                known = uid in agent.dead
+                if uid in noticed or (
+                    known and other is not agent.awaits and not _bridged_to(agent, other)
+                ):
+                    continue  # (taken for gone already; but what it awaits from it never comes,
+                    # and a neighbour it has linked to since, bridging past another gone one,
+                    # is silent too: it must notice again)
                 if agent.unique_id in self._told.get(uid, ()) and self._leave_due(other, agent):
                     continue  # its Leave, still on its way, tells this neighbour
                 if other.idle or uid in self.gone:
@@ -430,7 +446,7 @@ class Failures:
             return  # the next beacon instant is due anyway: it looks at every agent
         if self.pool or self._stale():
             period = self.beacon_period
-            at = (math.floor(self.model.time / period) + 1) * period
+            at = next_instant(self.model.time, period)
             if at < self._watch_at or self._watch_at <= self.model.time:
                 self._watch_at = at
                 self.model.schedule_event(self._watch_due, at=at)
@@ -503,6 +519,10 @@ class Failures:
             seed.R = Role.LEADER
             seed.F = model.timeline.ordered_formation  # every order so far, taken at once
             model.timeline.orders.clear()
+            # every order given so far that no switch wave started is carried out by this
+            # founding: the formation stands in the last ordered shape at once
+            waves = model.ledger.switches
+            self.orders_by_reseed = max(self.orders_by_reseed, model.timeline.orders_given - waves)
             seed.offset = list(model.frame.offset_of_world(seed.world_pos))
             model.ledger.found(seed)
             self.reseeds += 1
@@ -537,7 +557,7 @@ class Failures:
         if record["kind"] == "leave" and record["role"] != "free":
             return record["time"]
         period = self.beacon_period
-        return math.floor(record["time"] / period) * period + self.beacon_timeout
+        return last_instant(record["time"], period) + self.beacon_timeout
 
     # --- results -------------------------------------------------------------------------
     def beacons(self) -> int:
@@ -555,7 +575,9 @@ class Failures:
                     continue
                 start = record["time"]
             end = self.gone.get(agent.unique_id, now)
-            total += max(0, math.floor(end / period) - math.floor(start / period))
+            total += max(
+                0, instants_at_or_before(end, period) - instants_at_or_before(start, period)
+            )
         return total
 
     def metrics(self) -> dict[str, Any]:
@@ -578,6 +600,8 @@ class Failures:
             "free_failures": self.free_failures,
             "dissolved": self.dissolved,
             "reseeds": self.reseeds,
+            "switch_orders": model.timeline.orders_given,
+            "switch_orders_by_reseed": self.orders_by_reseed,
             "rejoin_messages": sum(
                 model.network.cause_counts.get(("join", k), 0) for k in self.rejoins
             ),
@@ -631,6 +655,12 @@ def _relied_on(agent: FormationAgent) -> tuple[FormationAgent, ...]:
     if agent.SF is Status.FREE:
         others.append(agent.meeting)
     return tuple(o for o in others if o is not None)
+
+
+def _bridged_to(agent: FormationAgent, other: FormationAgent) -> bool:
+    """The agent links to this gone one as a neighbour while awaiting nothing: it relinked to
+    it after its notice (a bridge past a second gone member) and will miss its beacons."""
+    return agent.awaits is None and (other is agent.left_n or other is agent.right_n)
 
 
 def _refers(agent: FormationAgent, other: FormationAgent) -> bool:

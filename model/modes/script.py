@@ -16,6 +16,9 @@ SIDES = ("left", "right")
 EVENT_KINDS = ("arrive", "switch", "fail", "leave")
 DEPARTURE_TARGETS = ("random", "leader", "left_end", "right_end", "newcomer")
 FAIL_AT = ("rest", "assembly")
+#: The most agents a run may have: its arrivals are built up front (a few hundred bytes each)
+#: and every agent is a Mesa agent, so far beyond this a run would exhaust memory, not finish.
+MAX_AGENTS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -48,9 +51,17 @@ def parse_formation(value: Any, where: str = "formation") -> Formation:
 
 
 def check_number(
-    value: Any, where: str, *, minimum: float = 0.0, strict: bool = False, integer: bool = False
+    value: Any,
+    where: str,
+    *,
+    minimum: float = 0.0,
+    strict: bool = False,
+    integer: bool = False,
+    maximum: float | None = None,
+    why: str = "",
 ) -> float:
-    """A finite number at or above (strict: above) a minimum, or ValueError saying so."""
+    """A finite number at or above (strict: above) a minimum and at most a maximum (``why``
+    says why that bound), or ValueError saying so."""
     kind = "an integer" if integer else "a number"
     bound = f"> {minimum:g}" if strict else f">= {minimum:g}"
     ok = isinstance(value, int | float) and not isinstance(value, bool)
@@ -60,6 +71,34 @@ def check_number(
         ok = math.isfinite(value) and (value > minimum if strict else value >= minimum)
     if not ok:
         raise ValueError(f"{where} {value!r}: expected {kind} {bound}")
+    if maximum is not None and value > maximum:
+        reason = f" ({why})" if why else ""
+        shown = f"{maximum:,}" if integer else f"{maximum:g}"
+        raise ValueError(f"{where} {value!r}: expected at most {shown}{reason}")
+    return value
+
+
+#: No keyword's value nests deeper than this (events: a list of objects holding an object).
+MAX_NESTING = 16
+
+
+def check_nesting(value: Any, where: str, limit: int = MAX_NESTING) -> Any:
+    """The value, or ValueError if its lists and objects nest deeper than ``limit`` levels."""
+    stack = [(value, 0)]
+    while stack:
+        item, depth = stack.pop()
+        if isinstance(item, Mapping):
+            children = list(item.values())
+        elif isinstance(item, list | tuple):
+            children = list(item)
+        else:
+            continue
+        if depth >= limit:
+            raise ValueError(
+                f"{where}: lists and objects nested more than {limit} deep; expected flat "
+                "keyword values and a list of events"
+            )
+        stack.extend((child, depth + 1) for child in children)
     return value
 
 

@@ -338,7 +338,9 @@ class Spatial:
         if self.p.obstacles:
             self._ride()
         for agent in list(self.detouring):
-            if model.failures.is_gone(agent):  # it failed or left while on its detour
+            if model.failures.is_gone(agent) or agent.offset is None:
+                # it failed or left while on its detour, or its piece dissolved (a free agent
+                # now, with no slot to recover)
                 self._end_detour(agent, recovered=False)
                 continue
             self._detour_step(agent)

@@ -24,6 +24,7 @@ class Timeline:
         self.waiting: deque[Selector] = deque(waiting)  # sequential arrivals, in order
         self.orders: list[Formation] = []  # switch orders given, not yet handed to a leader
         self.ordered_formation = formation  # the shape of the last order given so far
+        self.orders_given = 0  # switch orders given so far (scripted or by a call)
         self.next_arrival_due = False  # a sequential arrival has been given its time
         self.last_run = 0.0  # the last time a scripted event or a heal ran (time to rest)
         self.last_scripted = 0.0  # the last scripted event or call (the horizon's base)
@@ -61,6 +62,7 @@ class Timeline:
         """A switch order is given: it waits until a leader takes it."""
         self.ordered_formation = formation
         self.orders.append(formation)
+        self.orders_given += 1
 
     def later_switches(self) -> list[ScriptEvent]:
         """The switch orders still scripted."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from model.protocol.state import Signal
+from model.protocol.state import Signal, Status
 
 if TYPE_CHECKING:
     from model.protocol.agents import FormationAgent
@@ -48,6 +48,13 @@ class Ledger:
     def record_join(self, agent: FormationAgent, answer: Message) -> None:
         """A newcomer has taken its place (rows f, g, h)."""
         side = "left" if answer.signal is Signal.ANSWER_D else "right"
+        member = answer.sender
+        if member is not None and member.SF is not Status.IN_FORMATION:
+            # The member that answered has dissolved (or failed) since: the newcomer takes a
+            # place in a piece that no longer stands, and that piece's Dissolve (or Silence)
+            # undoes it. Said so, so that no record reads as a join into an empty formation.
+            self.record_place(agent, side, MET_ROLE[answer.signal], void=True)
+            return
         self.record_place(agent, side, MET_ROLE[answer.signal])
 
     def record_place(

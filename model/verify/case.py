@@ -148,6 +148,10 @@ def read_verify_scenario(path: Path) -> tuple[Case, dict[str, Any]]:
         raise ValueError(f"{where}: cannot read ({exc.strerror})") from None
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"{where}: not valid JSON ({exc})") from None
+    except RecursionError:
+        raise ValueError(
+            f"{where}: lists and objects nested deeper than JSON reading allows"
+        ) from None
     if not isinstance(data, Mapping):
         raise ValueError(f"{where}: expected a JSON object with formation and events")
     unknown = sorted(set(data) - set(VERIFY_KEYS))

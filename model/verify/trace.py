@@ -85,7 +85,7 @@ def is_forced(path: Path | None) -> bool:
         return False
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         return False
     return isinstance(data, dict) and "delivery_order" in data
 
