@@ -19,7 +19,7 @@ from model.protocol import compiled
 from model.protocol.rules import TABLE, rows_for
 from model.protocol.state import Formation
 from model.verify import docs
-from model.verify.cases import pattern_case, sweep
+from model.verify.cases import SMALL_CASE_LIMIT, SMALL_MAX_STATES, pattern_case, sweep
 from model.verify.explore import explore
 from model.verify.properties import verdicts
 from model.verify.world import World, independent
@@ -29,6 +29,13 @@ DOC = ROOT / "docs" / "verification.md"
 
 def _status(result) -> dict[str, str]:
     return {v.name: v.status for v in verdicts(result)}
+
+
+def _explore(case, **flags):
+    """The explorer within the small sweep's caps: a search that does not finish fails."""
+    result = explore(case, max_states=SMALL_MAX_STATES, time_limit=SMALL_CASE_LIMIT, **flags)
+    assert result.complete, f"{case.name()}: stopped at the cap ({result.states} states)"
+    return result
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +75,7 @@ CROSS = [
 
 @pytest.mark.parametrize("case", CROSS, ids=lambda c: c.name())
 def test_the_reduced_search_agrees_with_the_plain_one(case):
-    plain, reduced = explore(case, reduced=False), explore(case, reduced=True)
+    plain, reduced = _explore(case, reduced=False), _explore(case, reduced=True)
     assert docs.same(plain, reduced), docs.cross_check_line(plain, reduced)
     assert reduced.executed <= plain.executed
 
@@ -79,6 +86,7 @@ def test_deliveries_to_different_receivers_commute():
     world = World(case)
     frontier, seen, checked = [world.save()], {world.key()}, 0
     while frontier:
+        assert len(seen) <= SMALL_MAX_STATES
         state = frontier.pop()
         world.restore(state)
         enabled = world.enabled()
@@ -100,7 +108,7 @@ def test_deliveries_to_different_receivers_commute():
             if world.key() not in seen:
                 seen.add(world.key())
                 frontier.append(world.save())
-    assert len(seen) == explore(case).states  # every reachable state was checked
+    assert len(seen) == _explore(case).states  # every reachable state was checked
     assert checked > 50
 
 
@@ -114,6 +122,29 @@ def _swap_row(monkeypatch, label: str, **changes) -> None:
         monkeypatch.setitem(compiled.SELECT_ALL, sig, compiled.compile_selector(rows))
         unblocked = tuple(r for r in rows if "DEFER" not in r.actions)
         monkeypatch.setitem(compiled.SELECT_UNBLOCKED, sig, compiled.compile_selector(unblocked))
+
+
+def _drop_row(monkeypatch, label: str) -> None:
+    """Take one row out of the compiled table, for this test only."""
+    old = next(r for r in TABLE if r.label == label)
+    for sig in old.signals:
+        rows = tuple(r for r in rows_for(sig) if r is not old)
+        monkeypatch.setitem(compiled.SELECT_ALL, sig, compiled.compile_selector(rows))
+        unblocked = tuple(r for r in rows if "DEFER" not in r.actions)
+        monkeypatch.setitem(compiled.SELECT_UNBLOCKED, sig, compiled.compile_selector(unblocked))
+
+
+def test_a_mutant_that_blows_up_the_state_space_fails_at_the_cap(monkeypatch):
+    # Without row x3 a member splicing a newcomer in no longer holds its inner mail: the
+    # search of a small case ran past 560 s before the small sweep had caps (issue 30).
+    _drop_row(monkeypatch, "x3")
+    section = sweep("small")[0]
+    case = pattern_case(Formation.COLUMN, 2, ("leader", "leader"))
+    assert case in section.cases and section.max_states == SMALL_MAX_STATES
+    result = docs.search(section, case)
+    assert not result.complete and result.states == SMALL_MAX_STATES
+    assert result.seconds < SMALL_CASE_LIMIT
+    assert "unknown" in _status(result).values()  # the sweep's check fails on it
 
 
 def _verify(tmp_path: Path, *flags: str) -> tuple[int, str, Path]:

@@ -62,6 +62,12 @@ def with_switch(case: Case, target: Formation) -> Case:
 
 
 CASE_LIMIT = 60.0  # seconds per case in the full sweep
+#: Caps on every case of the small sweeps (the test command): about ten times the largest
+#: case's states, so that a rule change that blows up the state space fails at once (an
+#: incomplete search) instead of hanging; the time cap is the backstop.
+SMALL_MAX_STATES = 5_000  # the largest fault-free small case has 446 states
+SMALL_FAULT_MAX_STATES = 50_000  # the largest small fault case has 5,258
+SMALL_CASE_LIMIT = 60.0  # seconds
 SECTION_BUDGET = 600.0  # seconds per large section: "as far as the search gets in 10 minutes"
 
 
@@ -107,7 +113,10 @@ def fault_sweep(name: str, faults: int, bound: float | None = None) -> list[Sect
         ]
         return [
             Section(
-                f"{_times(faults, bound)} at any state, small", with_faults(cases, faults, bound)
+                f"{_times(faults, bound)} at any state, small",
+                with_faults(cases, faults, bound),
+                SMALL_CASE_LIMIT,
+                max_states=SMALL_FAULT_MAX_STATES,
             )
         ]
     if name != "full":
@@ -158,10 +167,14 @@ def sweep(name: str, faults: int = 0, latency_bound: float | None = None) -> lis
         Section(
             "Concurrent joins, up to 4 agents",
             tuple(c for s in SHAPES for n in (2, 3, 4) for c in patterns(s, n)),
+            SMALL_CASE_LIMIT,
+            max_states=SMALL_MAX_STATES,
         ),
         Section(
             "One switch during the joins, up to 3 agents",
             tuple(with_switch(c, b) for a, b in SWITCHES for n in (2, 3) for c in patterns(a, n)),
+            SMALL_CASE_LIMIT,
+            max_states=SMALL_MAX_STATES,
         ),
     ]
     if name == "small":

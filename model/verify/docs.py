@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TextIO
 
+from model.verify.case import Case
 from model.verify.cases import Section, sweep
 from model.verify.explore import Result, explore
 from model.verify.properties import describe_formation, formations, verdicts
@@ -98,6 +99,20 @@ def _section_line(s: SectionRecord) -> str:
     return text
 
 
+def search(
+    section: Section, case: Case, limit: float | None = None, left: float | None = None
+) -> Result:
+    """One case searched within its section's caps (states; seconds: the least of the
+    section's limit per case, ``limit`` and the budget ``left``); with faults, plainly."""
+    caps = [x for x in (section.case_limit if limit is None else limit, left) if x is not None]
+    return explore(
+        case,
+        reduced=not case.faults,
+        max_states=section.max_states,
+        time_limit=min(caps) if caps else None,
+    )
+
+
 def run_sweep(
     name: str,
     time_limit: float | None,
@@ -110,17 +125,13 @@ def run_sweep(
     for section in sweep(name, faults, latency_bound):
         rec = SectionRecord(section)
         start = time.perf_counter()
-        limit = time_limit if time_limit is not None else section.case_limit
         for k, case in enumerate(section.cases):
             spent = time.perf_counter() - start
             if section.budget is not None and spent >= section.budget:
                 rec.skipped = len(section.cases) - k
                 break
             left = None if section.budget is None else section.budget - spent
-            cap = min(x for x in (limit, left) if x is not None) if (limit or left) else None
-            result = explore(
-                case, reduced=not faults, max_states=section.max_states, time_limit=cap
-            )
+            result = search(section, case, time_limit, left)
             rec.results.append(result)
             if progress is not None:
                 print(f"verify: {row(result)}", file=progress, flush=True)

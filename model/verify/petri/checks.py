@@ -9,7 +9,7 @@ from pathlib import Path
 
 from model.protocol.rules import TABLE, Rule
 from model.protocol.state import Formation
-from model.verify.cases import pattern_case, sweep
+from model.verify.cases import SMALL_CASE_LIMIT, SMALL_MAX_STATES, pattern_case, sweep
 from model.verify.explore import explore
 from model.verify.petri.net import VARIABLES, Net, build, reachability, starts
 
@@ -85,7 +85,11 @@ def explore_small() -> Exploration:
     out = Exploration()
     extra = [pattern_case(Formation(s), base, targets) for s, base, targets in REACH]
     for case in [c for section in sweep("small") for c in section.cases] + extra:
-        result = explore(case, record_firings=True)
+        result = explore(
+            case, record_firings=True, max_states=SMALL_MAX_STATES, time_limit=SMALL_CASE_LIMIT
+        )
+        if not result.complete:
+            raise RuntimeError(f"{case.name()}: the search stopped at the small sweep's cap")
         out.cases += 1
         out.states += result.states
         out.firings |= result.firings
