@@ -13,12 +13,15 @@ from pathlib import Path
 
 import pytest
 from helpers import ROOT, run_cli
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from model.io import cli
 from model.protocol import compiled
 from model.protocol.rules import TABLE, rows_for
 from model.protocol.state import Formation
 from model.verify import docs
+from model.verify.case import make_case
 from model.verify.cases import SMALL_CASE_LIMIT, SMALL_MAX_STATES, pattern_case, sweep
 from model.verify.explore import explore
 from model.verify.properties import verdicts
@@ -69,7 +72,7 @@ CROSS = [
     pattern_case(Formation.LINE, 1, ("leader", "leader", "leader")),
     pattern_case(Formation.COLUMN, 2, ("leader", "leader"), Formation.LINE),
     pattern_case(Formation.WEDGE, 1, ("leader", "leader"), Formation.COLUMN),
-    pattern_case(Formation.COLUMN, 3, ("L1", "R1")),
+    pattern_case(Formation.COLUMN, 3, ("leader", "R1")),  # (was "L1": the leader, issue 30)
 ]
 
 
@@ -209,7 +212,7 @@ def test_the_documented_command_prints_the_summary():
     )
     assert done.returncode == 0, done.stderr
     assert "plain and reduced searches agree" in done.stdout
-    assert "case        line 2+[leader,R1] ->wedge: 4 agents" in done.stdout
+    assert "case        line 2+[leader,R1]@0 ->wedge@1: 4 agents" in done.stdout
     for name in ("no gap", "no deadlock", "no livelock", "bounded channels", "valid rest"):
         assert f"{name:<17} holds" in done.stdout
 
@@ -224,6 +227,11 @@ def test_the_documented_command_prints_the_summary():
         (["--sweep", "small", "--arrive", "leader"], "--sweep cannot be used"),
         (["--write-docs", "x.md", "--arrive", "leader"], "--write-docs needs --sweep or --net"),
         (["--scenario", "no/such.json"], "cannot read"),
+        # members that do not exist: the walk used to take the leader (issue 30)
+        (["--formation", "column", "--base", "2", "--arrive", "L1"], "column of 2 has no such"),
+        (["--formation", "line", "--base", "2", "--arrive", "L1"], "line of 2 has no such"),
+        (["--base", "3", "--arrive", "R2"], "wedge of 3 has no such member"),
+        (["--base", "2", "--arrive", "leader", "--arrive", "R1@5"], "only at the first instant"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(flags, message, capsys):
@@ -250,7 +258,7 @@ def test_a_scenario_file_is_explored(tmp_path, capsys):
     )
     assert cli.main(["verify", "--scenario", str(scenario), "--quiet"]) == 0
     out = capsys.readouterr().out
-    assert "case        column 2+[leader,R1] ->wedge: 4 agents" in out
+    assert "case        column 2+[leader,R1]@0 ->wedge@5: 4 agents" in out
     assert "valid rest        holds" in out
 
 
@@ -280,3 +288,39 @@ def test_the_sweeps_are_named():
     # the six switches, each during the joins of every 3-agent pattern of its first shape
     switched = {(c.formation, c.events[-1].switch) for c in full[1].cases}
     assert len(switched) == 6
+
+
+def test_a_switch_between_two_arrivals_is_named_apart_from_one_after_both():
+    between = make_case("wedge", 1, [_at(0, "leader"), _sw(1, "line"), _at(2, "leader")])
+    after = make_case("wedge", 1, [_at(0, "leader"), _at(2, "leader"), _sw(3, "line")])
+    assert between.name() == "wedge 1+[leader@0,leader@2] ->line@1"
+    assert after.name() == "wedge 1+[leader@0,leader@2] ->line@3"
+
+
+def _at(t: float, who: object) -> dict:
+    return {"t": t, "arrive": who}
+
+
+def _sw(t: float, shape: str) -> dict:
+    return {"t": t, "switch": shape}
+
+
+EVENT = st.one_of(
+    st.builds(_at, st.sampled_from([0.0, 1.0, 2.5]), st.sampled_from(["leader", "random"])),
+    st.builds(_at, st.just(0.0), st.sampled_from([{"side": "right", "index": 1}])),
+    st.builds(_sw, st.sampled_from([0.5, 1.0, 3.0]), st.sampled_from(["line", "column"])),
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(EVENT, min_size=1, max_size=4), st.lists(EVENT, min_size=1, max_size=4))
+def test_case_names_tell_cases_apart(first, second):
+    """Two different cases never print the same name (times included)."""
+    cases = []
+    for events in (first, second):
+        try:
+            cases.append(make_case("wedge", 2, sorted(events, key=lambda e: e["t"])))
+        except ValueError:
+            assume(False)  # (a switch to the shape already ordered, say)
+    a, b = cases
+    assert (a.name() == b.name()) == (a == b), (a.name(), b.name())

@@ -62,13 +62,19 @@ class Case:
         return self.base + sum(1 for e in self.events if e.arrive is not None)
 
     def name(self) -> str:
-        """A short readable name, e.g. ``wedge 2+[leader,R1] ->line``."""
-        arrivals = [_selector_name(e.arrive) for e in self.events if e.arrive is not None]
-        switches = [f" ->{e.switch}" for e in self.events if e.switch is not None]
+        """A short readable name with the event times, e.g. ``wedge 2+[leader,R1]@0 ->line@1``
+        (arrivals at different times each carry their own: ``[leader@0,R1@2]``)."""
+        arrivals = [(e.t, _selector_name(e.arrive)) for e in self.events if e.arrive is not None]
+        times = {t for t, _ in arrivals}
+        if len(times) == 1:
+            joined = f"[{','.join(n for _, n in arrivals)}]@{times.pop():g}"
+        else:
+            joined = f"[{','.join(f'{n}@{t:g}' for t, n in arrivals)}]"
+        switches = "".join(f" ->{e.switch}@{e.t:g}" for e in self.events if e.switch is not None)
         hurt = f" !{self.faults}" if self.faults else ""
         if self.faults and self.latency is not None:
             hurt += f" ~{self.latency:g}"
-        return f"{self.formation} {self.base}+[{','.join(arrivals)}]{''.join(switches)}{hurt}"
+        return f"{self.formation} {self.base}+{joined}{switches}{hurt}"
 
     def to_json(self) -> dict[str, Any]:
         """The case as scenario keys (formation, base, events)."""
@@ -113,6 +119,7 @@ def make_case(
         if e.fail is not None or e.leave is not None:
             raise ValueError("events: fail and leave are not explored yet; allowed: arrive, switch")
     check_switch_sequence(shape, parsed)
+    check_members(shape, int(base), parsed)
     if not any(e.arrive is not None for e in parsed) and not any(e.switch for e in parsed):
         raise ValueError("events: nothing to explore; give at least one arrive or switch")
     bound = None
@@ -121,6 +128,29 @@ def make_case(
         if not faults:
             raise ValueError("latency_bound: only with faults (it bounds mail against timeouts)")
     return Case(shape, int(base), tuple(parsed), int(faults), bound)
+
+
+def check_members(shape: Formation, base: int, events: Sequence[ScriptEvent]) -> None:
+    """ValueError unless every arrival at ``Lk`` or ``Rk`` meets a member of the base
+    formation, at the first instant (the model's walk would silently take the side's end, or
+    the leader, instead; and later the member so named depends on the delivery order)."""
+    from model.verify.world import member_names  # (it builds the base formation)
+
+    names = member_names(shape, base)
+    first = min((e.t for e in events), default=0.0)
+    for e in events:
+        if e.arrive is None or e.arrive.name != "side":
+            continue
+        name = _selector_name(e.arrive)
+        if e.t != first:
+            raise ValueError(
+                f"arrive {name}@{e.t:g}: Lk and Rk only at the first instant ({first:g}), "
+                "when the formation is the base; later use leader, left_end, right_end or random"
+            )
+        if name not in names:
+            raise ValueError(
+                f"arrive {name}: {shape} of {base} has no such member; it has {', '.join(names)}"
+            )
 
 
 def parse_arrival(spec: str, where: str = "--arrive") -> dict[str, Any]:

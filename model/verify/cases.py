@@ -5,30 +5,15 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, replace
-from functools import cache
 from itertools import combinations_with_replacement, zip_longest
 
 from model.protocol.state import Formation
 from model.verify.case import Case, make_case
-from model.verify.world import base_model
+from model.verify.world import member_names
 
 SHAPES = tuple(Formation)
 SWITCHES = tuple((a, b) for a in SHAPES for b in SHAPES if a is not b)
 SWITCH_AT = 1.0  # after the arrivals at t = 0: in every order relative to their deliveries
-
-
-@cache
-def member_names(shape: Formation, base: int) -> tuple[str, ...]:
-    """The members of the base formation by slot: leader, L1.., R1.. (what arrivals meet)."""
-    model = base_model(Case(shape, base))
-    names = ["leader"]
-    for side, letter in (("left", "L"), ("right", "R")):
-        current, k = model.leader_agent.neighbour(side), 0
-        while current is not None:
-            k += 1
-            names.append(f"{letter}{k}")
-            current = current.neighbour(side)
-    return tuple(names)
 
 
 def _selector(name: str) -> object:

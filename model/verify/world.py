@@ -7,6 +7,7 @@ import math
 from collections import Counter, defaultdict, deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from functools import cache
 from itertools import product
 from typing import Any
 
@@ -155,6 +156,20 @@ def base_model(case: Case) -> FormationModel:
     model = FormationModel(formation=str(case.formation), events=events, rng=0)
     model.run_to_rest()
     return model
+
+
+@cache
+def member_names(shape: Formation, base: int) -> tuple[str, ...]:
+    """The members of the base formation by slot: leader, L1.., R1.. (what arrivals meet)."""
+    model = base_model(Case(shape, base))
+    names = ["leader"]
+    for side, letter in (("left", "L"), ("right", "R")):
+        current, k = model.leader_agent.neighbour(side), 0
+        while current is not None and k < len(model.members):
+            k += 1
+            names.append(f"{letter}{k}")
+            current = current.neighbour(side)
+    return tuple(names)
 
 
 class World:
