@@ -24,7 +24,7 @@ from model.verify import docs
 from model.verify.case import make_case
 from model.verify.cases import SMALL_CASE_LIMIT, SMALL_MAX_STATES, pattern_case, sweep
 from model.verify.explore import explore
-from model.verify.properties import verdicts
+from model.verify.properties import confluence, differences, verdicts
 from model.verify.world import World, independent
 
 DOC = ROOT / "docs" / "verification.md"
@@ -324,3 +324,31 @@ def test_case_names_tell_cases_apart(first, second):
             assume(False)  # (a switch to the shape already ordered, say)
     a, b = cases
     assert (a.name() == b.name()) == (a == b), (a.name(), b.name())
+
+
+def test_the_confluence_of_a_fault_case_names_the_sizes():
+    # It said "they differ in which side holds the extra member" for every case (issue 30).
+    case = pattern_case(Formation.WEDGE, 1, ("leader",), Formation.COLUMN)
+    text = confluence(_explore(dataclasses.replace(case, faults=1), reduced=False))
+    assert "column L0 R0, column L0 R1" in text
+    assert "they differ in size (1 to 2 agents: the faults took agents out)" in text
+    assert "extra member" not in text
+
+
+def _formation(left: int, right: int) -> tuple:
+    slots = [("leader", 0.0, 0.0)]
+    slots += [("left_follower", -1.0 - k, 0.0) for k in range(left)]
+    slots += [("right_follower", 1.0 + k, 0.0) for k in range(right)]
+    return ("wedge", tuple(sorted(slots)))
+
+
+@given(st.sets(st.tuples(st.integers(0, 3), st.integers(0, 3)), min_size=2, max_size=5))
+def test_the_confluence_message_follows_the_formations(splits):
+    found = sorted(_formation(left, right) for left, right in splits)
+    text = differences(found, faults=1)
+    sizes = {left + right for left, right in splits}
+    assert ("in size" in text) == (len(sizes) > 1)
+    by_size = {n: [s for s in splits if sum(s) == n] for n in sizes}
+    uneven = [s for group in by_size.values() if len(group) > 1 for s in group]
+    assert ("extra member" in text) == (bool(uneven) and all(abs(a - b) <= 1 for a, b in uneven))
+    assert ("split between the sides" in text) == any(abs(a - b) > 1 for a, b in uneven)

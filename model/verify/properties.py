@@ -114,25 +114,52 @@ def formations(result: Result) -> list[tuple]:
     return sorted({t.formation for t in result.terminals})
 
 
-def describe_formation(formation: tuple) -> str:
-    """E.g. ``wedge L2 R1`` for a formation of terminal slots."""
-    shape, slots = formation
-    left = sum(1 for role, _, _ in slots if role == "left_follower")
-    right = sum(1 for role, _, _ in slots if role == "right_follower")
-    return f"{shape} L{left} R{right}"
-
-
 def confluence(result: Result) -> str:
-    """Whether every terminal state is the same formation, and if not, whether that is allowed."""
+    """Whether every terminal state is the same formation, and if not, how they differ."""
     found = formations(result)
     if len(found) <= 1:
         return "confluent: one terminal formation"
     names = ", ".join(describe_formation(f) for f in found)
     bad = any(t.problems for t in result.terminals)
-    allowed = (
-        "not all valid"
-        if bad
-        else "all valid; they differ in which side holds the extra member, which the thesis "
-        "leaves to the order of the joins (section 3.2.1 only bounds the difference by one)"
-    )
+    allowed = "not all valid" if bad else "all valid; " + differences(found, result.case.faults)
     return f"{len(found)} terminal formations ({names}): {allowed}"
+
+
+def differences(found: list[tuple], faults: int = 0) -> str:
+    """How distinct terminal formations differ: in size, in the split between the sides
+    (among those of one size), in the slots (among those of one size and split)."""
+    sizes = sorted({len(slots) for _, slots in found})
+    splits: dict[int, set[tuple[int, int]]] = {}
+    held: dict[tuple[int, tuple[int, int]], int] = {}
+    for f in found:
+        split = _sides(f)
+        splits.setdefault(len(f[1]), set()).add(split)
+        held[(len(f[1]), split)] = held.get((len(f[1]), split), 0) + 1
+    parts = []
+    if len(sizes) > 1:
+        why = ": the faults took agents out" if faults else ""
+        parts.append(f"in size ({sizes[0]} to {sizes[-1]} agents{why})")
+    uneven = [s for group in splits.values() if len(group) > 1 for s in group]
+    if uneven:
+        if all(abs(left - right) <= 1 for left, right in uneven):
+            parts.append(
+                "in which side holds the extra member, which the thesis leaves to the order "
+                "of the joins (section 3.2.1 only bounds the difference by one)"
+            )
+        else:
+            parts.append("in how the members are split between the sides")
+    if any(n > 1 for n in held.values()):
+        parts.append("in the slots the members hold")
+    return "they differ " + "; and ".join(parts)
+
+
+def _sides(formation: tuple) -> tuple[int, int]:
+    """The number of left and right followers of a terminal formation."""
+    roles = [role for role, _, _ in formation[1]]
+    return roles.count("left_follower"), roles.count("right_follower")
+
+
+def describe_formation(formation: tuple) -> str:
+    """E.g. ``wedge L2 R1`` for a formation of terminal slots."""
+    left, right = _sides(formation)
+    return f"{formation[0]} L{left} R{right}"
