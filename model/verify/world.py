@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import hashlib
 import math
-from collections import Counter, defaultdict, deque
+from collections import Counter, deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from functools import cache
 from itertools import product
+from operator import attrgetter
 from typing import Any
 
 import numpy as np
@@ -16,18 +16,15 @@ import numpy as np
 from model.engine.network import Network
 from model.model import FormationModel
 from model.protocol.agents import FormationAgent
-from model.protocol.messages import Message, Payload
+from model.protocol.messages import Message
 from model.protocol.state import (
     NOT_MESSAGES,
-    Alignment,
-    Balance,
     Formation,
-    NeighbourRole,
-    Role,
-    Signal,
     Status,
 )
+from model.verify import fingerprint
 from model.verify.case import Case
+from model.verify.fingerprint import encode
 
 #: Agent fields that are not protocol state: motion, and the accounting that never feeds back.
 NOT_STATE = frozenset(
@@ -103,23 +100,39 @@ class FifoNetwork(Network):
         return queue[0]
 
 
-MUTABLE = frozenset({list, dict, set, Counter, deque, defaultdict})
+def _counter(items: tuple) -> Counter:
+    """A Counter of these items, built at C speed (``Counter()`` runs Python code)."""
+    out: Counter = Counter.__new__(Counter)
+    dict.update(out, items)
+    return out
 
 
-def _copied(value: Any) -> Any:
-    """A container copied one level (its items are shared); anything else as it is."""
-    return value.copy() if type(value) in MUTABLE else value
+#: How a container kept frozen in a saved state (a tuple: of its items, for a mapping) is
+#: made again on restore, by the container's type.
+THAW: dict[type, Callable[[tuple], Any]] = {
+    list: list,
+    deque: deque,
+    set: set,
+    dict: dict,
+    Counter: _counter,
+}
 
 
-@dataclass(frozen=True)
+def _frozen(value: Any) -> tuple:
+    """A container as the tuple its type's ``THAW`` makes it again from."""
+    return tuple(value.items()) if isinstance(value, dict) else tuple(value)
+
+
+@dataclass(frozen=True, slots=True)
 class Saved:
-    """Everything a state restores: the agents, the model's account, the channels."""
+    """Everything a state restores: the agents (their fields in ``World.keys`` order, each
+    container frozen to a tuple), the model's account, the channels. Accounting that never
+    feeds back (message and firing tallies) is not saved: it runs on along the search."""
 
-    agents: tuple[dict[str, Any], ...]
-    model: dict[str, Any]
-    ledger: dict[str, Any]
-    links: dict[tuple[int, int], tuple[Message, ...]]
-    tallies: tuple
+    agents: tuple[tuple, ...]
+    model: tuple
+    ledger: tuple
+    links: tuple[tuple[tuple[int, int], tuple[Message, ...]], ...]
     next_group: int
     faults: dict[str, Any] | None = None  # the failures' account, the timers, the clock
 
@@ -191,6 +204,20 @@ class World:
         self.agents: tuple[FormationAgent, ...] = tuple(sorted(model.agents, key=_uid))
         self.by_id = {a.unique_id: a for a in self.agents}
         self.fields = tuple(k for k in vars(self.agents[0]) if k not in NOT_STATE)
+        # Saving: every field of an agent, by these keys; the containers by their place.
+        self.keys = tuple(vars(self.agents[0]))
+        self._agent_of = attrgetter(*self.keys)
+        kinds: dict[int, type] = {}
+        for a in self.agents:
+            if tuple(vars(a)) != self.keys:
+                raise ValueError(f"agent {a.unique_id}: other fields than agent 0's")
+            for k, v in enumerate(vars(a).values()):
+                if type(v) in THAW and kinds.setdefault(k, type(v)) is not type(v):
+                    raise ValueError(f"agent field {self.keys[k]}: more than one container type")
+        self.containers = tuple(sorted(kinds.items()))
+        self.thaw = tuple((self.keys[k], THAW[kind]) for k, kind in self.containers)
+        self._ledger_of = attrgetter(*LEDGER_FIELDS)
+        self._encode_agent = fingerprint.AgentEncoder(self.fields)
         self.next_group = 0
         # Faults (issue 17): the model's timed events are kept here, run as transitions.
         self.faults_used = 0
@@ -211,24 +238,28 @@ class World:
     def save(self) -> Saved:
         """The current state, to restore later."""
         model, net = self.model, self.network
+        ledger = zip(LEDGER_FIELDS, self._ledger_of(model.ledger), strict=True)
         return Saved(
-            agents=tuple({k: _copied(v) for k, v in vars(a).items()} for a in self.agents),
-            model={
-                "orders": list(model.timeline.orders),
-                **{k: _copied(getattr(model.timeline, k)) for k in TIMELINE_FIELDS},
-            },
-            ledger={k: _model_copy(k, getattr(model.ledger, k)) for k in LEDGER_FIELDS},
-            links=dict(net.links),
-            tallies=(
-                net.total,
-                dict(net.signal_counts),
-                dict(net.cause_counts),
-                dict(net.receiver_counts),
-                dict(model.controller.fired_counts),
+            agents=tuple(self._save_agent(a) for a in self.agents),
+            model=(
+                tuple(model.timeline.orders),
+                *(getattr(model.timeline, k) for k in TIMELINE_FIELDS),
             ),
+            ledger=tuple(_ledger_frozen(k, v) for k, v in ledger),
+            links=tuple(net.links.items()),
             next_group=self.next_group,
             faults=self._save_faults() if self.case.faults else None,
         )
+
+    def _save_agent(self, agent: FormationAgent) -> tuple:
+        values = list(self._agent_of(agent))
+        for k, kind in self.containers:
+            v = values[k]
+            if v is not None:
+                if type(v) is not kind:
+                    raise TypeError(f"agent field {self.keys[k]}: {type(v).__name__}, not {kind}")
+                values[k] = _frozen(v)
+        return tuple(values)
 
     def _save_faults(self) -> dict[str, Any]:
         f = self.model.failures
@@ -269,25 +300,21 @@ class World:
 
     def restore(self, saved: Saved) -> None:
         """Go back to a saved state (it can be restored again)."""
-        for agent, fields in zip(self.agents, saved.agents, strict=True):
-            vars(agent).update({k: _copied(v) for k, v in fields.items()})
+        keys, containers = self.keys, self.thaw
+        for agent, values in zip(self.agents, saved.agents, strict=True):
+            fields = vars(agent)
+            fields.update(zip(keys, values, strict=True))
+            for k, thaw in containers:
+                v = fields[k]
+                if v is not None:
+                    fields[k] = thaw(v)
         model, net = self.model, self.network
-        model.timeline.orders[:] = saved.model["orders"]
-        for k in TIMELINE_FIELDS:
-            setattr(model.timeline, k, _copied(saved.model[k]))
-        for k, v in saved.ledger.items():
-            setattr(model.ledger, k, _model_copy(k, v))
+        model.timeline.orders[:] = saved.model[0]
+        for k, v in zip(TIMELINE_FIELDS, saved.model[1:], strict=True):
+            setattr(model.timeline, k, v)
+        for k, v in zip(LEDGER_FIELDS, saved.ledger, strict=True):
+            setattr(model.ledger, k, _ledger_thawed(k, v))
         net.links = dict(saved.links)
-        total, signals, causes, receivers, fired = saved.tallies
-        net.total = total
-        for counter, values in (
-            (net.signal_counts, signals),
-            (net.cause_counts, causes),
-            (net.receiver_counts, receivers),
-            (model.controller.fired_counts, fired),
-        ):
-            counter.clear()
-            counter.update(values)
         self.next_group = saved.next_group
         if saved.faults is not None:
             self._restore_faults(saved.faults)
@@ -420,23 +447,25 @@ class World:
         """The canonical hash and the labelling (agent id -> canonical label) it was taken in.
 
         Two states with the same hash are the same up to the renaming that maps one's labels
-        onto the other's: a transition named by labels means the same in both.
+        onto the other's: a transition named by labels means the same in both
+        (``model.verify.fingerprint``: the encoding, the hash and its omission probability).
         """
         order = self._canonical_order()
         label = {a.unique_id: i for i, a in enumerate(order)}
-        agents = tuple(self._encode_agent(a, label) for a in order)
+        subst = fingerprint.substitution(order)
+        encode_agent = self._encode_agent
+        agents = tuple(encode_agent(a, subst, label) for a in order)
+        message = fingerprint.message
         links = tuple(
             sorted(
-                (label[s] if s >= 0 else -1, label[r], tuple(_message(m, label) for m in q))
+                (label[s] if s >= 0 else -1, label[r], tuple(message(m, subst) for m in q))
                 for (s, r), q in self.network.links.items()
             )
         )
-        model = tuple(
-            _encode(v, label) for v in (self.model.leader_agent, self.model.timeline.orders)
-        )
+        leader = label[self.model.leader_agent.unique_id]
+        model = (leader, encode(self.model.timeline.orders, label))
         faults = self._encode_faults(label) if self.case.faults else ()
-        text = repr((agents, links, model, self.next_group, faults))
-        return hashlib.blake2b(text.encode(), digest_size=16).digest(), label
+        return fingerprint.digest((agents, links, model, self.next_group, faults)), label
 
     def _encode_faults(self, label: dict[int, int]) -> tuple:
         """The failures' protocol state in labels, its times relative to now."""
@@ -455,7 +484,7 @@ class World:
                 )
             )
         beacons = sorted(
-            (label[u], _encode(p.ln, label), _encode(p.rn, label), p.clean)
+            (label[u], encode(p.ln, label), encode(p.rn, label), p.clean)
             for u, p in f.last_beacon.items()
         )
         return (
@@ -475,17 +504,18 @@ class World:
         )
 
     @staticmethod
-    def _local(agent: FormationAgent) -> str:
+    def _local(agent: FormationAgent) -> bytes:
         """A cheap signature of the agent's own state (the first sort key; any choice is sound)."""
         offset = agent.offset
-        return repr(
+        codes = fingerprint.CODES
+        return fingerprint.sort_key(
             (
-                agent.F._value_,
-                agent.R._value_,
-                agent.SF._value_,
-                agent.A._value_,
-                agent.RN._value_,
-                agent.B._value_,
+                codes[agent.F],
+                codes[agent.R],
+                codes[agent.SF],
+                codes[agent.A],
+                codes[agent.RN],
+                codes[agent.B],
                 None if offset is None else tuple(offset),
                 agent.held,
                 agent.switching,
@@ -500,25 +530,18 @@ class World:
     def _canonical_order(self) -> list[FormationAgent]:
         """Agents sorted by their own state, then by their neighbours' and their mail's."""
         local = {a.unique_id: self._local(a) for a in self.agents}
-        mail: dict[int, list[str]] = {a.unique_id: [] for a in self.agents}
+        mail: dict[int, list[tuple]] = {a.unique_id: [] for a in self.agents}
+        codes = fingerprint.CODES
         for (s, r), queue in self.network.links.items():
-            for m in queue:
-                if s >= 0:
-                    mail[s].append(f">{m.signal}:{local[r]}")
-                    mail[r].append(f"<{m.signal}:{local[s]}")
+            if s >= 0:
+                for m in queue:
+                    mail[s].append((1, codes[m.signal], local[r]))
+                    mail[r].append((0, codes[m.signal], local[s]))
         refined = {}
         for a in self.agents:
-            nb = [local[n.unique_id] if n is not None else "" for n in (a.left_n, a.right_n)]
+            nb = [local[n.unique_id] if n is not None else b"" for n in (a.left_n, a.right_n)]
             refined[a.unique_id] = (local[a.unique_id], nb, sorted(mail[a.unique_id]))
         return sorted(self.agents, key=lambda a: (refined[a.unique_id], a.unique_id))
-
-    def _encode_agent(self, agent: FormationAgent, label: dict[int, int]) -> tuple:
-        return tuple(
-            tuple(sorted(label[u] for u in getattr(agent, k)))
-            if k in ID_SETS
-            else _encode(getattr(agent, k), label)
-            for k in self.fields
-        )
 
 
 def independent(t: Transition, u: Transition, faults: bool = False) -> bool:
@@ -555,46 +578,15 @@ def _index_of(items: list[Any], item: Any) -> int:
     return next(k for k, x in enumerate(items) if x is item)
 
 
-def _model_copy(name: str, value: Any) -> Any:
+def _ledger_frozen(name: str, value: Any) -> Any:
+    """A ledger field as saved: containers frozen (the joins: each record's items too)."""
     if name == "joins":
-        return {k: dict(v) for k, v in value.items()}
-    return _copied(value)
+        return tuple((k, tuple(v.items())) for k, v in value.items())
+    return _frozen(value) if type(value) in THAW else value
 
 
-PAYLOAD_FIELDS = Payload.__slots__
-
-
-def _message(msg: Message, label: dict[int, int]) -> tuple:
-    """A message without its accounting (cause, send time)."""
-    return (
-        str(msg.signal),
-        _encode(msg.sender, label),
-        _encode(msg.receiver, label),
-        tuple(_encode(getattr(msg.payload, k), label) for k in PAYLOAD_FIELDS),
-    )
-
-
-def _encode(value: Any, label: dict[int, int]) -> Any:
-    """A value with agents replaced by their canonical labels."""
-    kind = type(value)
-    if kind in SCALARS:
-        return value
-    if kind in ENUMS:
-        return value._value_
-    if kind is FormationAgent:
-        return label[value.unique_id]
-    if kind is Message:
-        return _message(value, label)
-    if kind in SEQUENCES:
-        return tuple(_encode(v, label) for v in value)
-    if kind in MAPPINGS:
-        return tuple(sorted((str(k), _encode(v, label)) for k, v in value.items()))
-    if isinstance(value, np.ndarray):
-        return tuple(value.tolist())
-    return value
-
-
-SCALARS = frozenset({int, float, bool, str, type(None)})
-ENUMS = frozenset({Formation, Role, Status, Alignment, NeighbourRole, Balance, Signal})
-SEQUENCES = frozenset({list, tuple, deque})
-MAPPINGS = frozenset({dict, Counter, defaultdict})
+def _ledger_thawed(name: str, value: Any) -> Any:
+    """A ledger field made again from what ``_ledger_frozen`` saved."""
+    if name == "joins":
+        return {k: dict(v) for k, v in value}
+    return list(value) if name == "members" else value
