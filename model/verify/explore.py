@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import sys
 import time
 from collections import deque
@@ -168,10 +169,16 @@ def explore(
     able to reach rest: each slept edge's target is read off the commuting square that put
     it to sleep, so ``succ`` is the whole graph and the verdicts are those of the plain search.
     """
-    search = _Search(case, reduced, world_factory, record_firings)
-    search.run(max_states, time_limit, progress)
-    if search.result.complete and reduced:
-        search.fill_slept()
+    collecting = gc.isenabled()
+    gc.disable()  # (the saved states are many tuples the collector would scan again and again)
+    try:
+        search = _Search(case, reduced, world_factory, record_firings)
+        search.run(max_states, time_limit, progress)
+        if search.result.complete and reduced:
+            search.fill_slept()
+    finally:
+        if collecting:
+            gc.enable()
     result = search.result
     result.states = len(search.ids)
     result.succ = [[] for _ in range(len(search.ids))]
@@ -216,6 +223,7 @@ class _Search:
         # the first edge into each state: (parent, transition in the parent's labels, map)
         self.tree: list[tuple[int, Transition, tuple[int, ...]] | None] = [None]
         self.slept_taken = 0  # slept edges whose square could not be read, taken instead
+        self.labellings: dict[tuple, dict[int, int]] = {}
 
     def _rebuild(self, sid: int) -> tuple[Saved, dict[int, int]]:
         """A state expanded before, rebuilt from the start along its first path."""
@@ -312,7 +320,9 @@ class _Search:
                 self.sleep.append(child_sleep)
                 self.explored.append(set())
                 self.enabled_count.append(0)
-                self.saved[cid] = (world.save(), child_labels)
+                labelling = tuple(child_labels.items())  # (one dict per labelling met)
+                child_labels = self.labellings.setdefault(labelling, child_labels)
+                self.saved[cid] = (world.save(like=snap), child_labels)
                 self.queue.append((cid, None))
                 loads = list(world.link_loads())
                 result.max_link = max(result.max_link, max(loads, default=0))

@@ -56,11 +56,16 @@ def sort_key(value: Any) -> bytes:
     return marshal.dumps(value, MARSHAL_VERSION)
 
 
-def substitution(order: Iterable[FormationAgent]) -> dict[Any, Any]:
-    """Agents to their labels (their place in ``order``) and enum members to their codes."""
+def substitution(agents: Iterable[FormationAgent]) -> dict[Any, Any]:
+    """Enum members to their codes, and a place for each agent's label (``relabel``)."""
     subst = dict(CODES)
-    subst.update((agent, k) for k, agent in enumerate(order))
+    subst.update((agent, -1) for agent in agents)
     return subst
+
+
+def relabel(subst: dict[Any, Any], order: list[FormationAgent]) -> None:
+    """Each agent of a substitution labelled by its place in ``order`` (in place)."""
+    subst.update(zip(order, range(len(order)), strict=True))
 
 
 def atoms(values: tuple, subst: dict[Any, Any]) -> tuple:

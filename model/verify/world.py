@@ -118,6 +118,26 @@ THAW: dict[type, Callable[[tuple], Any]] = {
 }
 
 
+def _same(a: Any, b: Any) -> bool:
+    """Strictly the same value: the very object, or of one type and equal (a float of one
+    sign too; a tuple item by item); any other object only itself."""
+    if a is b:
+        return True
+    kind = type(a)
+    if kind is not type(b):
+        return False
+    if kind is tuple:
+        return len(a) == len(b) and all(map(_same, a, b))
+    if kind is float:
+        return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+    return kind in (int, str) and a == b
+
+
+def _shared(new: tuple, old: tuple) -> tuple:
+    """The old saved agent if the new one is strictly the same, field by field, else the new."""
+    return old if all(map(_same, new, old)) else new
+
+
 def _frozen(value: Any) -> tuple:
     """A container as the tuple its type's ``THAW`` makes it again from."""
     return tuple(value.items()) if isinstance(value, dict) else tuple(value)
@@ -218,6 +238,7 @@ class World:
         self.thaw = tuple((self.keys[k], THAW[kind]) for k, kind in self.containers)
         self._ledger_of = attrgetter(*LEDGER_FIELDS)
         self._encode_agent = fingerprint.AgentEncoder(self.fields)
+        self._subst = fingerprint.substitution(self.agents)
         self.next_group = 0
         # Faults (issue 17): the model's timed events are kept here, run as transitions.
         self.faults_used = 0
@@ -235,12 +256,16 @@ class World:
         self.timers.sort(key=lambda e: e[:2])
 
     # --- saving and restoring ------------------------------------------------------------
-    def save(self) -> Saved:
-        """The current state, to restore later."""
+    def save(self, like: Saved | None = None) -> Saved:
+        """The current state, to restore later (sharing the agents that are as in ``like``,
+        a state saved before: one transition changes few agents)."""
         model, net = self.model, self.network
         ledger = zip(LEDGER_FIELDS, self._ledger_of(model.ledger), strict=True)
+        agents = tuple(self._save_agent(a) for a in self.agents)
+        if like is not None:
+            agents = tuple(map(_shared, agents, like.agents))
         return Saved(
-            agents=tuple(self._save_agent(a) for a in self.agents),
+            agents=agents,
             model=(
                 tuple(model.timeline.orders),
                 *(getattr(model.timeline, k) for k in TIMELINE_FIELDS),
@@ -258,7 +283,7 @@ class World:
             if v is not None:
                 if type(v) is not kind:
                     raise TypeError(f"agent field {self.keys[k]}: {type(v).__name__}, not {kind}")
-                values[k] = _frozen(v)
+                values[k] = _frozen(v) if v else ()
         return tuple(values)
 
     def _save_faults(self) -> dict[str, Any]:
@@ -452,7 +477,8 @@ class World:
         """
         order = self._canonical_order()
         label = {a.unique_id: i for i, a in enumerate(order)}
-        subst = fingerprint.substitution(order)
+        subst = self._subst
+        fingerprint.relabel(subst, order)
         encode_agent = self._encode_agent
         agents = tuple(encode_agent(a, subst, label) for a in order)
         message = fingerprint.message
@@ -581,12 +607,20 @@ def _index_of(items: list[Any], item: Any) -> int:
 def _ledger_frozen(name: str, value: Any) -> Any:
     """A ledger field as saved: containers frozen (the joins: each record's items too)."""
     if name == "joins":
-        return tuple((k, tuple(v.items())) for k, v in value.items())
+        return tuple((k, _interned(tuple(v)), tuple(v.values())) for k, v in value.items())
     return _frozen(value) if type(value) in THAW else value
+
+
+_KEYS: dict[tuple, tuple] = {}  # each join record's keys, one tuple shared by every state
+
+
+def _interned(keys: tuple) -> tuple:
+    """One shared tuple for these keys (a join record's keys are few and always the same)."""
+    return _KEYS.setdefault(keys, keys)
 
 
 def _ledger_thawed(name: str, value: Any) -> Any:
     """A ledger field made again from what ``_ledger_frozen`` saved."""
     if name == "joins":
-        return {k: dict(v) for k, v in value}
+        return {k: dict(zip(keys, values, strict=True)) for k, keys, values in value}
     return list(value) if name == "members" else value
