@@ -17,6 +17,7 @@ from model.world import invariants
 from model.world.shape import frame_offsets
 
 PROGRESS_EVERY = 2.0  # seconds between progress lines
+NOTHING: frozenset = frozenset()  # the transitions a plain search remembers taking
 
 
 @dataclass
@@ -212,9 +213,8 @@ class _Search:
         self.ids: dict[bytes, int] = {key: 0}
         self.saved: dict[int, tuple[Saved, dict[int, int]]] = {0: (self.root, labels)}
         self.result.parent.append(None)
-        self.result.succ.append([])
         self.sleep: list[frozenset] = [frozenset()]
-        self.explored: list[set] = [set()]
+        self.explored: list[set | frozenset] = [set() if reduced else NOTHING]
         self.enabled_count: list[int] = [0]
         self.expanded: set[int] = set()
         self.queue: deque[tuple[int, frozenset | None]] = deque([(0, None)])
@@ -224,6 +224,11 @@ class _Search:
         self.tree: list[tuple[int, Transition, tuple[int, ...]] | None] = [None]
         self.slept_taken = 0  # slept edges whose square could not be read, taken instead
         self.labellings: dict[tuple, dict[int, int]] = {}
+        self.shared: dict[tuple, tuple] = {}  # one tuple per transition or mapping met
+
+    def interned(self, value: tuple) -> tuple:
+        """One shared tuple for equal transitions (in labels) and equal label mappings."""
+        return self.shared.setdefault(value, value)
 
     def _rebuild(self, sid: int) -> tuple[Saved, dict[int, int]]:
         """A state expanded before, rebuilt from the start along its first path."""
@@ -280,15 +285,16 @@ class _Search:
         faulty = bool(world.case.faults)
         first = True
         for transition in choices:
-            here = relabel(transition, labels)
+            here = self.interned(relabel(transition, labels))
             if here in self.explored[sid]:
                 continue  # taken already (a state woken twice)
             if not first:
                 world.restore(snap)
             first = False
             result.executed += 1
-            covered = self.sleep[sid] | self.explored[sid]
-            self.explored[sid].add(here)
+            covered = self.sleep[sid] | self.explored[sid] if self.reduced else frozenset()
+            if self.reduced:  # (the plain search expands a state once: nothing to remember)
+                self.explored[sid].add(here)
             try:
                 world.apply(transition)
             except (
@@ -304,7 +310,7 @@ class _Search:
                 continue
             key, child_labels = world.labelled_key()
             to_child = {lab: child_labels[uid] for lab, uid in names.items()}
-            mapping = tuple(to_child[i] for i in range(len(to_child)))
+            mapping = self.interned(tuple(to_child[i] for i in range(len(to_child))))
             child_sleep: frozenset = frozenset()
             if self.reduced:
                 child_sleep = frozenset(
@@ -315,10 +321,9 @@ class _Search:
                 cid = len(self.ids)
                 self.ids[key] = cid
                 result.parent.append((sid, transition))
-                result.succ.append([])
                 self.tree.append((sid, here, mapping))
                 self.sleep.append(child_sleep)
-                self.explored.append(set())
+                self.explored.append(set() if self.reduced else NOTHING)
                 self.enabled_count.append(0)
                 labelling = tuple(child_labels.items())  # (one dict per labelling met)
                 child_labels = self.labellings.setdefault(labelling, child_labels)
