@@ -20,7 +20,7 @@ from model.io import cli
 from model.protocol import compiled
 from model.protocol.rules import TABLE, rows_for
 from model.protocol.state import Formation
-from model.verify import docs
+from model.verify import docs, fingerprint
 from model.verify.case import make_case
 from model.verify.cases import SMALL_CASE_LIMIT, SMALL_MAX_STATES, pattern_case, sweep
 from model.verify.explore import explore
@@ -352,3 +352,52 @@ def test_the_confluence_message_follows_the_formations(splits):
     uneven = [s for group in by_size.values() if len(group) > 1 for s in group]
     assert ("extra member" in text) == (bool(uneven) and all(abs(a - b) <= 1 for a, b in uneven))
     assert ("split between the sides" in text) == any(abs(a - b) > 1 for a, b in uneven)
+
+
+def _reference_key(world: World, label: dict[int, int]) -> bytes:
+    """The state in the reference encoding (every field through ``fingerprint.encode``)."""
+    order = sorted(world.agents, key=lambda a: label[a.unique_id])
+    agents = tuple(
+        tuple(
+            tuple(sorted(label[u] for u in getattr(a, k)))
+            if k in ("lost_to", "dead")
+            else fingerprint.encode(getattr(a, k), label)
+            for k in world.fields
+        )
+        for a in order
+    )
+    links = sorted(
+        (label[s] if s >= 0 else -1, label[r], tuple(fingerprint.encode(m, label) for m in q))
+        for (s, r), q in world.network.links.items()
+    )
+    return fingerprint.digest((agents, links, world.next_group))
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        pattern_case(Formation.WEDGE, 2, ("leader", "R1")),
+        pattern_case(Formation.COLUMN, 2, ("leader",), Formation.LINE),
+    ],
+    ids=lambda c: c.name(),
+)
+def test_the_fast_fingerprint_merges_what_the_reference_encoding_merges(case):
+    """On every reachable state: two states share the fast hash iff they share the reference
+    encoding's (so the fast path drops nothing and adds nothing)."""
+    world = World(case)
+    frontier, pairs = [world.save()], set()
+    seen = {world.key()}
+    while frontier:
+        assert len(seen) <= SMALL_MAX_STATES
+        world.restore(frontier.pop())
+        state = world.save()
+        for t in world.enabled():
+            world.restore(state)
+            world.apply(t)
+            key, label = world.labelled_key()
+            pairs.add((key, _reference_key(world, label)))
+            if key not in seen:
+                seen.add(key)
+                frontier.append(world.save())
+    fast, reference = {p[0] for p in pairs}, {p[1] for p in pairs}
+    assert len(fast) == len(reference) == len(pairs) > 20
