@@ -14,7 +14,10 @@ delivery the explorer chooses. The seams it relies on, to be kept by the restruc
 - ``FormationModel.snapshot()`` and ``model.invariants.violations``: the at-rest checks.
 - the agents' ``__dict__`` (every field but motion and accounting is protocol state), the
   ledger's fields (``world.LEDGER_FIELDS``) and the timeline's (its orders waiting and
-  ``world.TIMELINE_FIELDS``), saved and restored per state.
+  ``world.TIMELINE_FIELDS``), saved and restored per state (``world.Saved``: a tuple per
+  agent, its containers frozen to tuples; message and firing tallies are not restored).
+
+States merge by ``fingerprint``: a 128-bit hash of the state with agents as canonical labels.
 
 Deliveries are untimed: latency, timed moves and spatial mode do not apply here. With
 ``Case.faults`` a failure or leave may strike at every state (``model.failures``), and the
