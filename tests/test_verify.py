@@ -13,15 +13,18 @@ from pathlib import Path
 
 import pytest
 from helpers import ROOT, run_cli
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from model.io import cli
 from model.protocol import compiled
 from model.protocol.rules import TABLE, rows_for
 from model.protocol.state import Formation
-from model.verify import docs
-from model.verify.cases import pattern_case, sweep
+from model.verify import docs, fingerprint
+from model.verify.case import make_case
+from model.verify.cases import SMALL_CASE_LIMIT, SMALL_MAX_STATES, pattern_case, sweep
 from model.verify.explore import explore
-from model.verify.properties import verdicts
+from model.verify.properties import confluence, differences, verdicts
 from model.verify.world import World, independent
 
 DOC = ROOT / "docs" / "verification.md"
@@ -29,6 +32,13 @@ DOC = ROOT / "docs" / "verification.md"
 
 def _status(result) -> dict[str, str]:
     return {v.name: v.status for v in verdicts(result)}
+
+
+def _explore(case, **flags):
+    """The explorer within the small sweep's caps: a search that does not finish fails."""
+    result = explore(case, max_states=SMALL_MAX_STATES, time_limit=SMALL_CASE_LIMIT, **flags)
+    assert result.complete, f"{case.name()}: stopped at the cap ({result.states} states)"
+    return result
 
 
 @pytest.fixture(scope="module")
@@ -62,13 +72,13 @@ CROSS = [
     pattern_case(Formation.LINE, 1, ("leader", "leader", "leader")),
     pattern_case(Formation.COLUMN, 2, ("leader", "leader"), Formation.LINE),
     pattern_case(Formation.WEDGE, 1, ("leader", "leader"), Formation.COLUMN),
-    pattern_case(Formation.COLUMN, 3, ("L1", "R1")),
+    pattern_case(Formation.COLUMN, 3, ("leader", "R1")),  # (was "L1": the leader, issue 30)
 ]
 
 
 @pytest.mark.parametrize("case", CROSS, ids=lambda c: c.name())
 def test_the_reduced_search_agrees_with_the_plain_one(case):
-    plain, reduced = explore(case, reduced=False), explore(case, reduced=True)
+    plain, reduced = _explore(case, reduced=False), _explore(case, reduced=True)
     assert docs.same(plain, reduced), docs.cross_check_line(plain, reduced)
     assert reduced.executed <= plain.executed
 
@@ -79,6 +89,7 @@ def test_deliveries_to_different_receivers_commute():
     world = World(case)
     frontier, seen, checked = [world.save()], {world.key()}, 0
     while frontier:
+        assert len(seen) <= SMALL_MAX_STATES
         state = frontier.pop()
         world.restore(state)
         enabled = world.enabled()
@@ -100,7 +111,7 @@ def test_deliveries_to_different_receivers_commute():
             if world.key() not in seen:
                 seen.add(world.key())
                 frontier.append(world.save())
-    assert len(seen) == explore(case).states  # every reachable state was checked
+    assert len(seen) == _explore(case).states  # every reachable state was checked
     assert checked > 50
 
 
@@ -114,6 +125,29 @@ def _swap_row(monkeypatch, label: str, **changes) -> None:
         monkeypatch.setitem(compiled.SELECT_ALL, sig, compiled.compile_selector(rows))
         unblocked = tuple(r for r in rows if "DEFER" not in r.actions)
         monkeypatch.setitem(compiled.SELECT_UNBLOCKED, sig, compiled.compile_selector(unblocked))
+
+
+def _drop_row(monkeypatch, label: str) -> None:
+    """Take one row out of the compiled table, for this test only."""
+    old = next(r for r in TABLE if r.label == label)
+    for sig in old.signals:
+        rows = tuple(r for r in rows_for(sig) if r is not old)
+        monkeypatch.setitem(compiled.SELECT_ALL, sig, compiled.compile_selector(rows))
+        unblocked = tuple(r for r in rows if "DEFER" not in r.actions)
+        monkeypatch.setitem(compiled.SELECT_UNBLOCKED, sig, compiled.compile_selector(unblocked))
+
+
+def test_a_mutant_that_blows_up_the_state_space_fails_at_the_cap(monkeypatch):
+    # Without row x3 a member splicing a newcomer in no longer holds its inner mail: the
+    # search of a small case ran past 560 s before the small sweep had caps (issue 30).
+    _drop_row(monkeypatch, "x3")
+    section = sweep("small")[0]
+    case = pattern_case(Formation.COLUMN, 2, ("leader", "leader"))
+    assert case in section.cases and section.max_states == SMALL_MAX_STATES
+    result = docs.search(section, case)
+    assert not result.complete and result.states == SMALL_MAX_STATES
+    assert result.seconds < SMALL_CASE_LIMIT
+    assert "unknown" in _status(result).values()  # the sweep's check fails on it
 
 
 def _verify(tmp_path: Path, *flags: str) -> tuple[int, str, Path]:
@@ -178,7 +212,7 @@ def test_the_documented_command_prints_the_summary():
     )
     assert done.returncode == 0, done.stderr
     assert "plain and reduced searches agree" in done.stdout
-    assert "case        line 2+[leader,R1] ->wedge: 4 agents" in done.stdout
+    assert "case        line 2+[leader,R1]@0 ->wedge@1: 4 agents" in done.stdout
     for name in ("no gap", "no deadlock", "no livelock", "bounded channels", "valid rest"):
         assert f"{name:<17} holds" in done.stdout
 
@@ -193,6 +227,11 @@ def test_the_documented_command_prints_the_summary():
         (["--sweep", "small", "--arrive", "leader"], "--sweep cannot be used"),
         (["--write-docs", "x.md", "--arrive", "leader"], "--write-docs needs --sweep or --net"),
         (["--scenario", "no/such.json"], "cannot read"),
+        # members that do not exist: the walk used to take the leader (issue 30)
+        (["--formation", "column", "--base", "2", "--arrive", "L1"], "column of 2 has no such"),
+        (["--formation", "line", "--base", "2", "--arrive", "L1"], "line of 2 has no such"),
+        (["--base", "3", "--arrive", "R2"], "wedge of 3 has no such member"),
+        (["--base", "2", "--arrive", "leader", "--arrive", "R1@5"], "only at the first instant"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(flags, message, capsys):
@@ -219,7 +258,7 @@ def test_a_scenario_file_is_explored(tmp_path, capsys):
     )
     assert cli.main(["verify", "--scenario", str(scenario), "--quiet"]) == 0
     out = capsys.readouterr().out
-    assert "case        column 2+[leader,R1] ->wedge: 4 agents" in out
+    assert "case        column 2+[leader,R1]@0 ->wedge@5: 4 agents" in out
     assert "valid rest        holds" in out
 
 
@@ -249,3 +288,116 @@ def test_the_sweeps_are_named():
     # the six switches, each during the joins of every 3-agent pattern of its first shape
     switched = {(c.formation, c.events[-1].switch) for c in full[1].cases}
     assert len(switched) == 6
+
+
+def test_a_switch_between_two_arrivals_is_named_apart_from_one_after_both():
+    between = make_case("wedge", 1, [_at(0, "leader"), _sw(1, "line"), _at(2, "leader")])
+    after = make_case("wedge", 1, [_at(0, "leader"), _at(2, "leader"), _sw(3, "line")])
+    assert between.name() == "wedge 1+[leader@0,leader@2] ->line@1"
+    assert after.name() == "wedge 1+[leader@0,leader@2] ->line@3"
+
+
+def _at(t: float, who: object) -> dict:
+    return {"t": t, "arrive": who}
+
+
+def _sw(t: float, shape: str) -> dict:
+    return {"t": t, "switch": shape}
+
+
+EVENT = st.one_of(
+    st.builds(_at, st.sampled_from([0.0, 1.0, 2.5]), st.sampled_from(["leader", "random"])),
+    st.builds(_at, st.just(0.0), st.sampled_from([{"side": "right", "index": 1}])),
+    st.builds(_sw, st.sampled_from([0.5, 1.0, 3.0]), st.sampled_from(["line", "column"])),
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(EVENT, min_size=1, max_size=4), st.lists(EVENT, min_size=1, max_size=4))
+def test_case_names_tell_cases_apart(first, second):
+    """Two different cases never print the same name (times included)."""
+    cases = []
+    for events in (first, second):
+        try:
+            cases.append(make_case("wedge", 2, sorted(events, key=lambda e: e["t"])))
+        except ValueError:
+            assume(False)  # (a switch to the shape already ordered, say)
+    a, b = cases
+    assert (a.name() == b.name()) == (a == b), (a.name(), b.name())
+
+
+def test_the_confluence_of_a_fault_case_names_the_sizes():
+    # It said "they differ in which side holds the extra member" for every case (issue 30).
+    case = pattern_case(Formation.WEDGE, 1, ("leader",), Formation.COLUMN)
+    text = confluence(_explore(dataclasses.replace(case, faults=1), reduced=False))
+    assert "column L0 R0, column L0 R1" in text
+    assert "they differ in size (1 to 2 agents: the faults took agents out)" in text
+    assert "extra member" not in text
+
+
+def _formation(left: int, right: int) -> tuple:
+    slots = [("leader", 0.0, 0.0)]
+    slots += [("left_follower", -1.0 - k, 0.0) for k in range(left)]
+    slots += [("right_follower", 1.0 + k, 0.0) for k in range(right)]
+    return ("wedge", tuple(sorted(slots)))
+
+
+@given(st.sets(st.tuples(st.integers(0, 3), st.integers(0, 3)), min_size=2, max_size=5))
+def test_the_confluence_message_follows_the_formations(splits):
+    found = sorted(_formation(left, right) for left, right in splits)
+    text = differences(found, faults=1)
+    sizes = {left + right for left, right in splits}
+    assert ("in size" in text) == (len(sizes) > 1)
+    by_size = {n: [s for s in splits if sum(s) == n] for n in sizes}
+    uneven = [s for group in by_size.values() if len(group) > 1 for s in group]
+    assert ("extra member" in text) == (bool(uneven) and all(abs(a - b) <= 1 for a, b in uneven))
+    assert ("split between the sides" in text) == any(abs(a - b) > 1 for a, b in uneven)
+
+
+def _reference_key(world: World, label: dict[int, int]) -> bytes:
+    """The state in the reference encoding (every field through ``fingerprint.encode``)."""
+    order = sorted(world.agents, key=lambda a: label[a.unique_id])
+    agents = tuple(
+        tuple(
+            tuple(sorted(label[u] for u in getattr(a, k)))
+            if k in ("lost_to", "dead")
+            else fingerprint.encode(getattr(a, k), label)
+            for k in world.fields
+        )
+        for a in order
+    )
+    links = sorted(
+        (label[s] if s >= 0 else -1, label[r], tuple(fingerprint.encode(m, label) for m in q))
+        for (s, r), q in world.network.links.items()
+    )
+    return fingerprint.digest((agents, links, world.next_group))
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        pattern_case(Formation.WEDGE, 2, ("leader", "R1")),
+        pattern_case(Formation.COLUMN, 2, ("leader",), Formation.LINE),
+    ],
+    ids=lambda c: c.name(),
+)
+def test_the_fast_fingerprint_merges_what_the_reference_encoding_merges(case):
+    """On every reachable state: two states share the fast hash iff they share the reference
+    encoding's (so the fast path drops nothing and adds nothing)."""
+    world = World(case)
+    frontier, pairs = [world.save()], set()
+    seen = {world.key()}
+    while frontier:
+        assert len(seen) <= SMALL_MAX_STATES
+        world.restore(frontier.pop())
+        state = world.save()
+        for t in world.enabled():
+            world.restore(state)
+            world.apply(t)
+            key, label = world.labelled_key()
+            pairs.add((key, _reference_key(world, label)))
+            if key not in seen:
+                seen.add(key)
+                frontier.append(world.save())
+    fast, reference = {p[0] for p in pairs}, {p[1] for p in pairs}
+    assert len(fast) == len(reference) == len(pairs) > 20

@@ -5,30 +5,15 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, replace
-from functools import cache
 from itertools import combinations_with_replacement, zip_longest
 
 from model.protocol.state import Formation
 from model.verify.case import Case, make_case
-from model.verify.world import base_model
+from model.verify.world import member_names
 
 SHAPES = tuple(Formation)
 SWITCHES = tuple((a, b) for a in SHAPES for b in SHAPES if a is not b)
 SWITCH_AT = 1.0  # after the arrivals at t = 0: in every order relative to their deliveries
-
-
-@cache
-def member_names(shape: Formation, base: int) -> tuple[str, ...]:
-    """The members of the base formation by slot: leader, L1.., R1.. (what arrivals meet)."""
-    model = base_model(Case(shape, base))
-    names = ["leader"]
-    for side, letter in (("left", "L"), ("right", "R")):
-        current, k = model.leader_agent.neighbour(side), 0
-        while current is not None:
-            k += 1
-            names.append(f"{letter}{k}")
-            current = current.neighbour(side)
-    return tuple(names)
 
 
 def _selector(name: str) -> object:
@@ -62,6 +47,12 @@ def with_switch(case: Case, target: Formation) -> Case:
 
 
 CASE_LIMIT = 60.0  # seconds per case in the full sweep
+#: Caps on every case of the small sweeps (the test command): about ten times the largest
+#: case's states, so that a rule change that blows up the state space fails at once (an
+#: incomplete search) instead of hanging; the time cap is the backstop.
+SMALL_MAX_STATES = 5_000  # the largest fault-free small case has 446 states
+SMALL_FAULT_MAX_STATES = 50_000  # the largest small fault case has 5,258
+SMALL_CASE_LIMIT = 60.0  # seconds
 SECTION_BUDGET = 600.0  # seconds per large section: "as far as the search gets in 10 minutes"
 
 
@@ -107,7 +98,10 @@ def fault_sweep(name: str, faults: int, bound: float | None = None) -> list[Sect
         ]
         return [
             Section(
-                f"{_times(faults, bound)} at any state, small", with_faults(cases, faults, bound)
+                f"{_times(faults, bound)} at any state, small",
+                with_faults(cases, faults, bound),
+                SMALL_CASE_LIMIT,
+                max_states=SMALL_FAULT_MAX_STATES,
             )
         ]
     if name != "full":
@@ -158,10 +152,14 @@ def sweep(name: str, faults: int = 0, latency_bound: float | None = None) -> lis
         Section(
             "Concurrent joins, up to 4 agents",
             tuple(c for s in SHAPES for n in (2, 3, 4) for c in patterns(s, n)),
+            SMALL_CASE_LIMIT,
+            max_states=SMALL_MAX_STATES,
         ),
         Section(
             "One switch during the joins, up to 3 agents",
             tuple(with_switch(c, b) for a, b in SWITCHES for n in (2, 3) for c in patterns(a, n)),
+            SMALL_CASE_LIMIT,
+            max_states=SMALL_MAX_STATES,
         ),
     ]
     if name == "small":

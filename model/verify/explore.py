@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import sys
 import time
 from collections import deque
@@ -16,6 +17,7 @@ from model.world import invariants
 from model.world.shape import frame_offsets
 
 PROGRESS_EVERY = 2.0  # seconds between progress lines
+NOTHING: frozenset = frozenset()  # the transitions a plain search remembers taking
 
 
 @dataclass
@@ -168,10 +170,16 @@ def explore(
     able to reach rest: each slept edge's target is read off the commuting square that put
     it to sleep, so ``succ`` is the whole graph and the verdicts are those of the plain search.
     """
-    search = _Search(case, reduced, world_factory, record_firings)
-    search.run(max_states, time_limit, progress)
-    if search.result.complete and reduced:
-        search.fill_slept()
+    collecting = gc.isenabled()
+    gc.disable()  # (the saved states are many tuples the collector would scan again and again)
+    try:
+        search = _Search(case, reduced, world_factory, record_firings)
+        search.run(max_states, time_limit, progress)
+        if search.result.complete and reduced:
+            search.fill_slept()
+    finally:
+        if collecting:
+            gc.enable()
     result = search.result
     result.states = len(search.ids)
     result.succ = [[] for _ in range(len(search.ids))]
@@ -205,9 +213,8 @@ class _Search:
         self.ids: dict[bytes, int] = {key: 0}
         self.saved: dict[int, tuple[Saved, dict[int, int]]] = {0: (self.root, labels)}
         self.result.parent.append(None)
-        self.result.succ.append([])
         self.sleep: list[frozenset] = [frozenset()]
-        self.explored: list[set] = [set()]
+        self.explored: list[set | frozenset] = [set() if reduced else NOTHING]
         self.enabled_count: list[int] = [0]
         self.expanded: set[int] = set()
         self.queue: deque[tuple[int, frozenset | None]] = deque([(0, None)])
@@ -216,6 +223,12 @@ class _Search:
         # the first edge into each state: (parent, transition in the parent's labels, map)
         self.tree: list[tuple[int, Transition, tuple[int, ...]] | None] = [None]
         self.slept_taken = 0  # slept edges whose square could not be read, taken instead
+        self.labellings: dict[tuple, dict[int, int]] = {}
+        self.shared: dict[tuple, tuple] = {}  # one tuple per transition or mapping met
+
+    def interned(self, value: tuple) -> tuple:
+        """One shared tuple for equal transitions (in labels) and equal label mappings."""
+        return self.shared.setdefault(value, value)
 
     def _rebuild(self, sid: int) -> tuple[Saved, dict[int, int]]:
         """A state expanded before, rebuilt from the start along its first path."""
@@ -272,15 +285,16 @@ class _Search:
         faulty = bool(world.case.faults)
         first = True
         for transition in choices:
-            here = relabel(transition, labels)
+            here = self.interned(relabel(transition, labels))
             if here in self.explored[sid]:
                 continue  # taken already (a state woken twice)
             if not first:
                 world.restore(snap)
             first = False
             result.executed += 1
-            covered = self.sleep[sid] | self.explored[sid]
-            self.explored[sid].add(here)
+            covered = self.sleep[sid] | self.explored[sid] if self.reduced else frozenset()
+            if self.reduced:  # (the plain search expands a state once: nothing to remember)
+                self.explored[sid].add(here)
             try:
                 world.apply(transition)
             except (
@@ -296,7 +310,7 @@ class _Search:
                 continue
             key, child_labels = world.labelled_key()
             to_child = {lab: child_labels[uid] for lab, uid in names.items()}
-            mapping = tuple(to_child[i] for i in range(len(to_child)))
+            mapping = self.interned(tuple(to_child[i] for i in range(len(to_child))))
             child_sleep: frozenset = frozenset()
             if self.reduced:
                 child_sleep = frozenset(
@@ -307,12 +321,13 @@ class _Search:
                 cid = len(self.ids)
                 self.ids[key] = cid
                 result.parent.append((sid, transition))
-                result.succ.append([])
                 self.tree.append((sid, here, mapping))
                 self.sleep.append(child_sleep)
-                self.explored.append(set())
+                self.explored.append(set() if self.reduced else NOTHING)
                 self.enabled_count.append(0)
-                self.saved[cid] = (world.save(), child_labels)
+                labelling = tuple(child_labels.items())  # (one dict per labelling met)
+                child_labels = self.labellings.setdefault(labelling, child_labels)
+                self.saved[cid] = (world.save(like=snap), child_labels)
                 self.queue.append((cid, None))
                 loads = list(world.link_loads())
                 result.max_link = max(result.max_link, max(loads, default=0))
