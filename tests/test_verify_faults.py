@@ -19,7 +19,7 @@ from model.modes.failures import Failures
 from model.protocol.state import Formation
 from model.verify import docs, trace
 from model.verify.case import make_case
-from model.verify.cases import pattern_case, sweep
+from model.verify.cases import SMALL_FAULT_MAX_STATES, pattern_case, sweep
 from model.verify.explore import explore
 from model.verify.properties import verdicts
 from model.verify.world import World
@@ -91,7 +91,8 @@ def test_a_heal_that_trusts_every_link_is_caught_and_replayed(monkeypatch, tmp_p
     """Broken on purpose: a link with mail lost on it taken for clean (healed locally)."""
     monkeypatch.setattr(Failures, "_link_clean", lambda self, gone, agent: True)
     case = replace(pattern_case(Formation.WEDGE, 2, ("leader",)), faults=1)
-    status = _status(explore(case, reduced=False))
+    result = explore(case, reduced=False, max_states=SMALL_FAULT_MAX_STATES, time_limit=120)
+    status = _status(result)
     assert status["valid rest"] == "FAILS" and status["no deadlock"] == "FAILS"
     path = tmp_path / "cx.json"
     flags = ["--faults", "1", "--quiet", "--save-trace", str(path)]
