@@ -62,18 +62,28 @@ def test_every_run_comes_to_rest_and_passes_the_invariants_that_apply(kwargs):
         assert abs(roles.count("left_follower") - roles.count("right_follower")) <= 1
 
 
+def assigns_from_the_rules(snap: dict, formation: str) -> int:
+    """Assigns of an assembly by the book, whatever the timing: each newcomer its slot, and the
+    old end of the side it joins its new outer neighbour (no placed member changes slot)."""
+    roles = [a["role"] for a in snap["agents"]]
+    if formation == "column":
+        sides = [roles.count("right_follower") + roles.count("left_follower")]
+    else:
+        sides = [roles.count("left_follower"), roles.count("right_follower")]
+    return sum(sides) + sum(max(c - 1, 0) for c in sides)
+
+
 @PROFILE
 @given(runs("assigned"))
-def test_assigned_counts_every_round_by_its_signals(kwargs):
-    _, snap = run(kwargs)
+def test_assigned_sends_no_query_and_moves_no_placed_member(kwargs):
+    # issue 31: the leader's book holds every slot it gave; no position poll per arrival
+    model, snap = run(kwargs)
     joins = snap["joins"]
-    # one request per newcomer, forwarded once unless it met the leader; a reply per query
     assert by_signal(snap, "Join request") == len(joins)
     assert by_signal(snap, "Join forward") == sum(j["met_role"] != "leader" for j in joins)
-    assert by_signal(snap, "Position query") == by_signal(snap, "Position reply")
-    # the leader queries, in round k, the k agents it has placed before
-    assert by_signal(snap, "Position query") == sum(range(len(joins)))
-    assert by_signal(snap, "Assign") >= len(joins)  # every newcomer gets its slot
+    assert by_signal(snap, "Position reply") == by_signal(snap, "Coordinator") == 0
+    assert model.controller.moves == 0
+    assert by_signal(snap, "Assign") == assigns_from_the_rules(snap, kwargs["formation"])
 
 
 @PROFILE
@@ -84,11 +94,11 @@ def test_assigned_joins_one_at_a_time_cost_the_formula(kwargs):
     assert model.controller.moves == 0  # least travel moves only the newcomer
     sides = {"left": 0, "right": 0}
     for j in snap["joins"]:
-        m = j["size_before"]
-        updated = 1 + (sides[j["side"]] > 0)  # the newcomer, and the old end of its side
+        side = "right" if kwargs["formation"] == "column" else j["side"]
+        updated = 1 + (sides[side] > 0)  # the newcomer, and the old end of its side
         forward = j["met_role"] != "leader"
-        assert j["messages"] == 1 + forward + 2 * (m - 1) + updated
-        sides[j["side"]] += 1
+        assert j["messages"] == 1 + forward + updated  # O(1): no term in m
+        sides[side] += 1
 
 
 @PROFILE
@@ -134,7 +144,7 @@ def test_a_switch_costs_the_formula(protocol, start, target, n, seed):
     snap = model.run_to_rest()
     assert snap["formation"] == target and violations(snap, protocol) == []
     cost = model.network.total - before
-    assert cost == (3 * (n - 1) if protocol == "assigned" else n - 1)
+    assert cost == n - 1  # an Assign (a list) to every follower, no query
     assert model.network.by_cause[("switch", 0)] == cost
 
 
@@ -145,11 +155,6 @@ def test_a_switch_costs_the_formula(protocol, start, target, n, seed):
         ({"protocol": "assigned", "engine": "waves"}, "assigned runs on the message engine"),
         ({"protocol": "templates", "failures": 1}, "templates has no heal"),
         ({"protocol": "templates", "leaves": 1}, "templates has no heal"),
-        ({"protocol": "assigned", "failures": 1, "loss": 0.1}, "needs loss-free links"),
-        (
-            {"protocol": "assigned", "failures": 1, "latency_model": "exponential"},
-            "needs bounded latency",
-        ),
         ({"protocol": "templates", "mode": "spatial", "arrival": None}, "templates has scripted"),
         ({"protocol": "bully"}, "protocol 'bully': expected one of thesis, assigned"),
     ],
@@ -245,14 +250,17 @@ def test_a_failure_heals_to_a_valid_formation_at_its_cost(
     assert len(heals) == failures and all(h["valid"] for h in heals)
     leaders = [h for h in heals if h["role"] == "leader"]
     if protocol == "assigned":
-        assert by_signal(snap, "Position query") == by_signal(snap, "Position reply")
-        assert model.controller.elections == len(leaders)
-        # the coordinator tells every member but itself
-        assert by_signal(snap, "Coordinator") == sum(h["size_before"] - 2 for h in leaders)
-        for h in heals:
-            if h["role"] != "leader":  # reports, positions of the m - 2 followers, assigns
-                m = h["size_before"]
-                assert 2 * (m - 2) <= h["messages"] <= 2 + 2 * (m - 2) + (m - 2)
+        # issue 31: the highest id succeeds a failed leader, no election; it asks every member
+        # but itself for the slot it holds (a Coordinator and a Position reply each): O(m)
+        assert model.controller.takeovers == len(leaders)
+        queries = sum(h["size_before"] - 2 for h in leaders)
+        assert by_signal(snap, "Coordinator") == by_signal(snap, "Position reply") == queries
+        moves = model.controller.moves
+        assert moves <= 3 * failures  # the heir to the origin, its slot filled, one rebalance
+        for h in heals:  # reports, the roster's answers (a leader's heal), the assigns
+            m = h["size_before"]
+            asked = 2 * (m - 2) if h["role"] == "leader" else 0
+            assert asked <= h["messages"] <= 2 + asked + 2 + 5 * moves
     else:
         for h in heals:  # up to two reports, then the list to all m - 2 but the conductor
             m = h["size_before"]
@@ -359,5 +367,25 @@ def test_a_graceful_leave_costs_a_notice_and_the_heal(
         m = h["size_before"]
         if protocol == "friends":
             assert h["messages"] == 1 + (m - 2)
-        else:  # positions of the m - 2 followers left, and up to one assign each
-            assert 1 + 2 * (m - 2) <= h["messages"] <= 1 + 3 * (m - 2)
+        else:  # the book goes with the hand-over: no query, the assigns of the slots changed
+            assert 1 <= h["messages"] <= 1 + 2 + 5 * model.controller.moves
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    st.sampled_from(FORMATIONS),
+    st.integers(3, 20),
+    st.sampled_from(["random", "leader"]),
+    st.sampled_from([(0.1, "uniform"), (0.0, "exponential"), (0.1, "exponential")]),
+    st.integers(0, 2**16),
+)
+def test_assigned_heals_with_loss_and_unbounded_latency(shape, n, target, link, seed):
+    # issue 31: no election timeout any more, so nothing to refuse
+    loss, latency_model = link
+    model = FormationModel(
+        n_agents=n, formation=shape, arrival_interval=2.0, latency_model=latency_model,
+        loss=loss, failures=1, fail_target=target, rng=seed, protocol="assigned",
+    )  # fmt: skip
+    snap = model.run_to_rest()
+    assert snap["at_rest"] and violations(snap, "assigned") == []
+    assert [h["valid"] for h in snap["heals"]] == [True]

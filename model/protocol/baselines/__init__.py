@@ -51,14 +51,9 @@ _LACKS["templates"] += (
     ("failures", bool, "has no heal: a gap in a chain of attachment points stays open"),
     ("leaves", bool, "has no heal: a gap in a chain of attachment points stays open"),
 )
-#: What the failures of a method need: (keyword, test of its value, why).
-_FAILURES_NEED: dict[str, tuple[tuple[str, Callable[[Any], bool], str], ...]] = {
-    "assigned": (
-        ("loss", bool, "its bully election waits by a timeout, which needs loss-free links"),
-        ("latency_model", lambda v: v == "exponential",
-         "its bully election waits by a timeout, which needs bounded latency"),
-    ),
-}  # fmt: skip
+#: What the failures of a method need: (keyword, test of its value, why). None since assigned's
+#: bully election (and its timeout) gave way to the highest id as successor (issue 31).
+_FAILURES_NEED: dict[str, tuple[tuple[str, Callable[[Any], bool], str], ...]] = {}
 
 
 def check_protocol(protocol: Any, **keywords: Any) -> str:

@@ -1,10 +1,11 @@
-"""``assigned``: the leader knows N and every id, collects every position on each arrival,
-solves the slot assignment of least total travel and sends each agent that changes its slot
-(or its neighbours) the new one (docs/baselines.md, "assigned")."""
+"""``assigned``: the leader knows N and every id and keeps a book of the slot it gave each
+member; on each arrival it solves the slot assignment of least total travel from its book and
+the newcomer's position, and sends each agent whose slot (or neighbours) changes the new one.
+A failed leader is replaced by the highest id, which asks the members for their slots
+(docs/baselines.md, "assigned")."""
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -32,9 +33,6 @@ if TYPE_CHECKING:
     from model.protocol.messages import Message
 
 S = BaselineSignal
-#: The election timeout, in hops of a self-addressed timer: 8 latencies at least 0.5 each, more
-#: than the round trip of an election and its answer (at most 3 latencies, uniform model).
-ELECTION_HOPS = 8
 
 
 def slot_sets(formation: Formation, followers: int) -> list[list[Slot]]:
@@ -87,15 +85,12 @@ def assign(formation: Formation, positions: list[tuple[float, float]]) -> tuple[
 
 
 @dataclass
-class Round:
-    """One join or switch the leader is working on: the positions it still waits for."""
+class Gathering:
+    """A successor asking the members for their slots (the book died with the leader)."""
 
-    kind: str  # "join" or "switch"
     cause: Any
-    newcomer: FormationAgent | None = None
-    formation: Formation | None = None
-    positions: dict[FormationAgent, tuple[float, float]] = field(default_factory=dict)
-    waiting: int = 0
+    waiting: set[FormationAgent] = field(default_factory=set)
+    records: dict[FormationAgent, tuple[Formation, Slot, Any, Any]] = field(default_factory=dict)
 
 
 class Assigned(BaselineController):
@@ -107,13 +102,11 @@ class Assigned(BaselineController):
         super().__init__(send, ledger)
         self.leader = ledger.leader
         self.book: dict[FormationAgent, tuple[Formation, Slot, Any, Any]] = {}  # the leader's
-        self.queue: deque[Round] = deque()
-        self.round: Round | None = None
+        self.held: dict[FormationAgent, tuple[Formation, Slot, Any, Any]] = {}  # each agent's own
         self.formation = self.leader.F  # the shape the leader assigns
         self.handlers = {
             S.JOIN_REQUEST: self._on_request,
             S.JOIN_FORWARD: self._on_request,
-            S.POSITION_QUERY: self._on_query,
             S.POSITION_REPLY: self._on_reply,
             S.ASSIGN: self._on_assign,
             Signal.SILENCE: self._on_silence,
@@ -121,14 +114,11 @@ class Assigned(BaselineController):
             S.LEAVE_NOTICE: self._on_report,
             S.HAND_OVER: self._on_hand_over,
             S.FAILURE_REPORT: self._on_report,
-            S.ELECTION: self._on_election,
-            S.ELECTION_ANSWER: self._on_answer,
-            S.ELECTION_TIMER: self._on_timer,
             S.COORDINATOR: self._on_coordinator,
         }
-        self.electing: dict[FormationAgent, bool] = {}  # an election under way: answered yet?
         self.failed: set[FormationAgent] = set()
-        self.elections = 0
+        self.gathering: Gathering | None = None
+        self.takeovers = 0
 
     def discovered(self, agent: FormationAgent, member: FormationAgent, cause: Any) -> None:
         """The newcomer asks the member it met to join, telling where it is."""
@@ -136,88 +126,78 @@ class Assigned(BaselineController):
         self.send(S.JOIN_REQUEST, agent, member, cause, note)
 
     def switch(self, leader: FormationAgent, target: Formation, cause: Any) -> None:
-        """A switch is a round like a join: positions in, a new assignment out."""
-        self.queue.append(Round("switch", cause, formation=target))
-        self._next_round()
+        """A switch: a new assignment from the book, for the new shape."""
+        self.ledger.record_switch_start(self.leader)
+        positions = self._book_positions()
+        self.formation = target
+        self._reassign(positions, cause)
 
     # --- handlers ------------------------------------------------------------------------
+    def _book_positions(self) -> dict[FormationAgent, tuple[float, float]]:
+        """Where the book says every follower is: on the slot it was given (members sit still)."""
+        return {a: slot_offset(rec[0], rec[1]) for a, rec in self.book.items()}
+
     def _on_request(self, msg: Message) -> None:
         member, note = msg.receiver, msg.payload
         if member is not self.leader:  # every member knows the leader: one hop to it
             self.send(S.JOIN_FORWARD, member, self.leader, msg.cause, note)
             return
-        newcomer = note.agent
-        self.queue.append(Round("join", msg.cause, newcomer=newcomer))
-        self.queue[-1].positions[newcomer] = note.position
-        self._next_round()
+        positions = self._book_positions()
+        positions[note.agent] = note.position
+        self._reassign(positions, msg.cause)
 
-    def _next_round(self) -> None:
-        if self.round is not None or not self.queue:
-            return
-        self.round = rnd = self.queue.popleft()
-        members = list(self.book)
-        rnd.waiting = len(members)
-        for agent in members:
-            self.send(S.POSITION_QUERY, self.leader, agent, rnd.cause)
-        if not members:
-            self._finish()
-
-    def _on_query(self, msg: Message) -> None:
-        agent = msg.receiver
-        note = Note(position=agent_frame_offset(agent))
-        self.send(S.POSITION_REPLY, agent, msg.sender, msg.cause, note)
-
-    def _on_reply(self, msg: Message) -> None:
-        rnd = self.round
-        assert rnd is not None
-        rnd.positions[msg.sender] = msg.payload.position
-        rnd.waiting -= 1
-        if rnd.waiting == 0:
-            self._finish()
-
-    def _finish(self) -> None:
+    def _reassign(self, positions: dict[FormationAgent, tuple[float, float]], cause: Any) -> None:
         """Solve the assignment and send every agent whose slot or neighbours change its new one."""
-        rnd = self.round
-        assert rnd is not None
-        if rnd.kind == "switch":
-            self.formation = rnd.formation
-            self.ledger.record_switch_start(self.leader)
-        agents = [a for a in self.book] + ([rnd.newcomer] if rnd.newcomer is not None else [])
-        slots, _ = assign(self.formation, [rnd.positions[a] for a in agents])
+        agents = list(positions)
+        slots, _ = assign(self.formation, [positions[a] for a in agents])
         book = dict(zip(agents, slots, strict=True))
         links = chain_links(book, self.leader)
         self.leader.F = self.formation
         self.leader.left_n, self.leader.right_n = links[self.leader]
+        self.book = {a: rec for a, rec in self.book.items() if a in book}
         for agent in agents:
             record = (self.formation, book[agent], *links[agent])
             if self.book.get(agent) != record:
                 self.book[agent] = record
                 note = Note(slot=book[agent], left=record[2], right=record[3])
                 note.formation = self.formation
-                self.send(S.ASSIGN, self.leader, agent, rnd.cause, note)
-        self.round = None
-        self._next_round()
+                self.send(S.ASSIGN, self.leader, agent, cause, note)
 
     def _on_assign(self, msg: Message) -> None:
         agent, note = msg.receiver, msg.payload
         newcomer = agent.SF is Status.FREE
+        self.held[agent] = (note.formation, note.slot, note.left, note.right)
         self.take_slot(agent, note.formation, note.slot, note.left, note.right)
         if newcomer:
             self.record_join(agent, note.slot[0])
 
     # --- failures (docs/baselines.md, "assigned", heal) ----------------------------------
+    def successor(self) -> FormationAgent:
+        """The member that leads if the leader goes: the highest id (every agent knows them)."""
+        alive = [a for a in self.book if a not in self.failed]
+        return max(alive, key=lambda a: a.unique_id)
+
     def _on_silence(self, msg: Message) -> None:
-        """A neighbour has missed a member's beacon: report it, or elect if it was the leader."""
+        """A neighbour has missed a member's beacon: it tells the leader, or the successor."""
         agent, failed = msg.receiver, msg.sender
         if failed is self.leader:
-            self._elect(agent, msg.cause)
+            heir = self.successor()
+            if heir is agent:
+                self._take_over(agent, msg.cause)
+            else:
+                self.send(S.FAILURE_REPORT, agent, heir, msg.cause, Note(agent=failed))
         elif agent is self.leader:
             self._lost(failed, msg.cause)
         else:
             self.send(S.FAILURE_REPORT, agent, self.leader, msg.cause, Note(agent=failed))
 
     def _on_report(self, msg: Message) -> None:
-        self._lost(msg.payload.agent, msg.cause)
+        gone = msg.payload.agent
+        if gone is self.leader:  # the successor hears that the leader is gone
+            if msg.receiver is not gone and self.gathering is None:
+                self._take_over(msg.receiver, msg.cause)
+            return
+        self._lost(gone, msg.cause)
 
     def _on_depart(self, msg: Message) -> None:
         """A member leaves gracefully: it tells the leader, or, leading, hands its book on."""
@@ -225,20 +205,23 @@ class Assigned(BaselineController):
         if agent is not self.leader:
             self.send(S.LEAVE_NOTICE, agent, self.leader, msg.cause, Note(agent=agent))
             return
-        successor = max(self.book, key=lambda a: a.unique_id)  # the highest id, as bully's
-        self.send(S.HAND_OVER, agent, successor, msg.cause, Note(agent=agent))
+        heir = self.successor()
+        self.send(S.HAND_OVER, agent, heir, msg.cause, Note(agent=agent))
 
-    def _on_hand_over(self, msg: Message) -> None:
-        """The successor leads: the leader's slot, the book it was handed, a reassignment."""
-        agent, old = msg.receiver, msg.payload.agent
+    def _lead(self, agent: FormationAgent, old: FormationAgent) -> None:
+        """The agent takes the leader's role and slot (the frame's origin)."""
         self.failed.add(old)
         self.book.pop(agent, None)
         self.leader = agent
         self.ledger.note_takeover(agent)
         agent.R = Role.LEADER
         self.take_slot(agent, self.formation, ("leader", 0), None, None)
-        self.queue.append(Round("heal", msg.cause))
-        self._next_round()
+
+    def _on_hand_over(self, msg: Message) -> None:
+        """The successor leads with the book it was handed: a new assignment, no query."""
+        agent, old = msg.receiver, msg.payload.agent
+        self._lead(agent, old)
+        self._reassign(self._book_positions(), msg.cause)
 
     def _lost(self, failed: FormationAgent, cause: Any) -> None:
         """The leader drops a failed follower from its book and reassigns the rest."""
@@ -246,61 +229,45 @@ class Assigned(BaselineController):
             return  # (its other neighbour reported it too)
         self.failed.add(failed)
         self.book.pop(failed, None)
-        self.queue.append(Round("heal", cause))
-        self._next_round()
-
-    def _elect(self, agent: FormationAgent, cause: Any) -> None:
-        """Bully: ask every higher id; whoever hears no answer in time is the coordinator."""
-        if agent in self.electing:
-            return
-        self.electing[agent] = False
-        for other in self._roster_all():
-            if other.unique_id > agent.unique_id:
-                self.send(S.ELECTION, agent, other, cause)
-        self.send(S.ELECTION_TIMER, agent, agent, cause, Note(extra={"hops": ELECTION_HOPS}))
-
-    def _roster_all(self) -> list[FormationAgent]:
-        """The ids an agent knows: every member's, the failed leader's included."""
-        return [self.leader, *self.book]
-
-    def _on_election(self, msg: Message) -> None:
-        self.send(S.ELECTION_ANSWER, msg.receiver, msg.sender, msg.cause)
-        self._elect(msg.receiver, msg.cause)
-
-    def _on_answer(self, msg: Message) -> None:
-        if msg.receiver in self.electing:
-            self.electing[msg.receiver] = True
-
-    def _on_timer(self, msg: Message) -> None:
-        agent, hops = msg.receiver, msg.payload.extra["hops"] - 1
-        if hops > 0:
-            self.send(S.ELECTION_TIMER, agent, agent, msg.cause, Note(extra={"hops": hops}))
-            return
-        if self.electing.get(agent) is False:  # no higher id answered: it leads
-            self._take_over(agent, msg.cause)
+        self._reassign(self._book_positions(), cause)
 
     def _take_over(self, agent: FormationAgent, cause: Any) -> None:
-        """The coordinator tells every other member, takes the leader's slot and reassigns."""
+        """The successor tells every other member it leads, each answering with its slot."""
         old = self.leader
-        self.failed.add(old)
-        others = [a for a in self.book if a is not agent]
+        others = [a for a in self.book if a is not agent and a not in self.failed]
+        self._lead(agent, old)
+        self.takeovers += 1
+        self.book = {}  # the book died with the old leader
+        self.gathering = Gathering(cause, waiting=set(others))
         for other in others:
             self.send(S.COORDINATOR, agent, other, cause)
-        self.electing.clear()
-        self.elections += 1
-        self.leader = agent
-        self.ledger.note_takeover(agent)
-        agent.R = Role.LEADER
-        self.take_slot(agent, self.formation, ("leader", 0), None, None)
-        self.book = {a: None for a in others}  # the book died with the old leader
-        self.round = None
-        self.queue.clear()
-        self.queue.append(Round("heal", cause))
-        self._next_round()
+        if not others:
+            self._gathered()
 
     def _on_coordinator(self, msg: Message) -> None:
-        self.electing.pop(msg.receiver, None)
+        """A member learns the new leader and tells it the slot and neighbours it was given."""
+        agent = msg.receiver
+        formation, slot, left, right = self.held[agent]
+        note = Note(slot=slot, left=left, right=right, formation=formation)
+        self.send(S.POSITION_REPLY, agent, msg.sender, msg.cause, note)
+
+    def _on_reply(self, msg: Message) -> None:
+        gathering = self.gathering
+        assert gathering is not None
+        note = msg.payload
+        gathering.records[msg.sender] = (note.formation, note.slot, note.left, note.right)
+        gathering.waiting.discard(msg.sender)
+        if not gathering.waiting:
+            self._gathered()
+
+    def _gathered(self) -> None:
+        """Every member has answered: the successor's book again, and its new assignment."""
+        gathering = self.gathering
+        assert gathering is not None
+        self.gathering = None
+        self.book = dict(gathering.records)
+        self._reassign(self._book_positions(), gathering.cause)
 
     def metrics(self) -> dict[str, Any]:
-        """Slot changes of placed members, and elections held."""
-        return {"moves": self.moves, "elections": self.elections}
+        """Slot changes of placed members, and takeovers by the successor."""
+        return {"moves": self.moves, "takeovers": self.takeovers}

@@ -24,22 +24,18 @@ Slot = tuple[str, int]
 LEADER_SLOT: Slot = ("leader", 0)
 
 
-class BaselineSignal(StrEnum):  # (ELECTION_TIMER is no message: see UNCOUNTED)
+class BaselineSignal(StrEnum):
     """The messages of the baseline protocols (their names are the Network's tally keys)."""
 
     # assigned (docs/baselines.md, "assigned")
     JOIN_REQUEST = "Join request"
     JOIN_FORWARD = "Join forward"
-    POSITION_QUERY = "Position query"
     POSITION_REPLY = "Position reply"
     ASSIGN = "Assign"
     FAILURE_REPORT = "Failure report"
     LEAVE_NOTICE = "Leave notice"
     HAND_OVER = "Hand-over"
-    ELECTION = "Election"
-    ELECTION_ANSWER = "Election answer"
     COORDINATOR = "Coordinator"
-    ELECTION_TIMER = "Election timer"  # a timeout an agent sets itself: never counted
     # friends
     HEARTBEAT = "Heartbeat"
     ID_LIST = "Id list"
@@ -49,8 +45,9 @@ class BaselineSignal(StrEnum):  # (ELECTION_TIMER is no message: see UNCOUNTED)
     ATTACH = "Attach"
 
 
-#: Baseline signals that are no message between agents (the Network does not count them).
-UNCOUNTED = frozenset({BaselineSignal.ELECTION_TIMER})
+#: Baseline signals that are no message between agents (the Network does not count them):
+#: none since the bully election and its timer went (issue 31).
+UNCOUNTED: frozenset[BaselineSignal] = frozenset()
 
 
 @dataclass(slots=True)
