@@ -103,12 +103,15 @@ def test_assigned_joins_one_at_a_time_cost_the_formula(kwargs):
 
 @PROFILE
 @given(runs("friends"))
-def test_friends_broadcast_to_every_agent_present(kwargs):
-    _, snap = run(kwargs)
+def test_friends_build_their_lists_from_the_heartbeats_they_hear(kwargs):
+    # issue 31: a newcomer's heartbeat is one transmission heard by the k agents present, each
+    # answers with its own; no list from the conductor (it broadcasts switches and heals only)
+    model, snap = run(kwargs)
     n = kwargs["n_agents"]
-    assert by_signal(snap, "Heartbeat") == n * (n - 1) // 2  # the k-th newcomer reaches k
-    if kwargs["sequential"]:  # the conductor's list reaches the k agents but itself
-        assert by_signal(snap, "Id list") == n * (n - 1) // 2
+    assert by_signal(snap, "Heartbeat") == n * (n - 1)  # the k-th newcomer's k, and k answers
+    assert by_signal(snap, "Id list") == 0
+    assert sum(model.controller.shared.values()) == sum(max(k - 1, 0) for k in range(1, n))
+    if kwargs["sequential"]:
         for j in snap["joins"]:
             assert j["messages"] == 2 * j["size_before"]
 

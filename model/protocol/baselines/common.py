@@ -4,7 +4,8 @@ slots and links, and the join records it writes into the Ledger (docs/baselines.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections import defaultdict
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import TYPE_CHECKING, Any
@@ -105,6 +106,7 @@ class BaselineController:
         self.ledger = ledger
         self.handlers: dict[BaselineSignal, Callable[[Message], None]] = {}
         self.moves = 0  # slot changes of members already in formation (the newcomer's not)
+        self.shared: defaultdict[int, int] = defaultdict(int)  # receptions beyond the first
         self.meta: dict[FormationAgent, dict[str, Any]] = {}
         self.fired_counts: dict[str, int] = {}
 
@@ -157,6 +159,23 @@ class BaselineController:
     ) -> None:
         """Put one message in flight."""
         self.send_message(Message(signal, sender, receiver, cause, note or Note()))  # type: ignore[arg-type]
+
+    def broadcast(
+        self,
+        signal: BaselineSignal,
+        sender: FormationAgent,
+        receivers: Iterable[FormationAgent],
+        cause: Any,
+        note: Note | None = None,
+    ) -> None:
+        """One transmission heard by every receiver: a message each, counted once as sent."""
+        note = note or Note()
+        heard = 0
+        for receiver in receivers:
+            self.send(signal, sender, receiver, cause, note)
+            heard += 1
+        if heard > 1:  # the Network counts a message per receiver: k - 1 are no transmission
+            self.shared[sender.unique_id] += heard - 1
 
     def take_slot(
         self,

@@ -1,6 +1,8 @@
-"""``friends``: Fredslund & Matarić 2002. Every agent knows the ids; the conductor (the smallest
-id) broadcasts the formation and the id list, and each agent keeps its friend (the agent ahead
-of it on its side, by id rank) at the place its rank requires (docs/baselines.md, "friends")."""
+"""``friends``: Fredslund & Matarić 2002. Each agent builds its id list from the heartbeats it
+hears: a newcomer broadcasts its id (one transmission), every agent present answers with its
+own heartbeat; each keeps its friend (the agent ahead of it on its side, by id rank) at the
+place its rank requires; the conductor (the smallest id) broadcasts a switch and the list after
+a failure (docs/baselines.md, "friends")."""
 
 from __future__ import annotations
 
@@ -64,6 +66,7 @@ class Friends(BaselineController):
         # Each agent's view as its sorted ids (what it ranks itself by), and who holds each id.
         self.order: dict[FormationAgent, list[float]] = {self.conductor: [-1.0]}
         self.by_id: dict[float, FormationAgent] = {-1.0: self.conductor}
+        self.awaiting: dict[FormationAgent, set[FormationAgent]] = {}  # heartbeats still due
         self.handlers = {
             S.HEARTBEAT: self._on_heartbeat,
             S.ID_LIST: self._on_list,
@@ -75,7 +78,7 @@ class Friends(BaselineController):
         }
 
     def discovered(self, agent: FormationAgent, member: FormationAgent, cause: Any) -> None:
-        """The newcomer broadcasts its id (one message to every agent present)."""
+        """The newcomer broadcasts a heartbeat with its id (one transmission, heard by all)."""
         hw = float(agent.model.rng.random())  # its hardware id: a random rank among them
         while hw in self.by_id:  # (ids are distinct)
             hw = float(agent.model.rng.random())
@@ -83,8 +86,8 @@ class Friends(BaselineController):
         self.by_id[hw] = agent
         self.view[agent] = {agent}
         self.order[agent] = [hw]
-        for other in self.present:
-            self.send(S.HEARTBEAT, agent, other, cause)
+        self.awaiting[agent] = set(self.present)
+        self.broadcast(S.HEARTBEAT, agent, self.present, cause)
         self.present.append(agent)
 
     def switch(self, leader: FormationAgent, target: Formation, cause: Any) -> None:
@@ -98,16 +101,26 @@ class Friends(BaselineController):
         conductor = self.conductor
         ordered = tuple(self.by_id[i] for i in self.order[conductor])
         extra = {"replace": True} if replace else {}
-        for other in ordered[1:]:
-            note = Note(ids=ordered, formation=conductor.F, extra=extra)
-            self.send(S.ID_LIST, conductor, other, cause, note)
+        note = Note(ids=ordered, formation=conductor.F, extra=extra)
+        self.broadcast(S.ID_LIST, conductor, ordered[1:], cause, note)
 
     def _on_heartbeat(self, msg: Message) -> None:
-        agent = msg.receiver
-        self._learn(agent, (msg.sender,))
-        if agent is self.conductor:
-            self._broadcast_list(msg.cause)
-        if agent.SF is Status.IN_FORMATION:
+        """An id heard: into the view; a newcomer's heartbeat is answered with one's own."""
+        agent, sender = msg.receiver, msg.sender
+        grew = self._learn(agent, (sender,))
+        if msg.payload.extra.get("reply"):
+            waiting = self.awaiting.get(agent)
+            if waiting is not None:
+                waiting.discard(sender)
+                if not waiting:  # every agent present has been heard: it takes its place
+                    del self.awaiting[agent]
+                    agent.F = sender.F
+                    slot = self._derive(agent)
+                    self.record_join(agent, slot[0])
+                    return
+        else:  # (a periodic heartbeat the newcomer hears: one transmission, one reception)
+            self.send(S.HEARTBEAT, agent, sender, msg.cause, Note(extra={"reply": True}))
+        if grew and agent.SF is Status.IN_FORMATION:
             self._derive(agent)
 
     def _on_list(self, msg: Message) -> None:
@@ -115,13 +128,12 @@ class Friends(BaselineController):
         if note.extra.get("replace"):  # after a failure: the conductor's list is the list
             self._forget(agent, set(self.view[agent]) - set(note.ids))
         grew = self._learn(agent, note.ids)
-        newcomer = agent.SF is Status.FREE
-        if not (grew or newcomer or agent.F is not note.formation or note.extra):
+        if agent.SF is Status.FREE:
+            return  # (a newcomer takes its place from the heartbeats it hears)
+        if not (grew or agent.F is not note.formation or note.extra):
             return  # nothing new: its place stands
         agent.F = note.formation
-        slot = self._derive(agent)
-        if newcomer:
-            self.record_join(agent, slot[0])
+        self._derive(agent)
 
     def _learn(self, agent: FormationAgent, others: tuple[FormationAgent, ...]) -> bool:
         """Add ids to the agent's view (kept sorted); True if it grew."""
