@@ -1,9 +1,11 @@
 """The report's section "Table 4.1, measured": the thesis's protocol beside the baselines
 (docs/baselines.md), every number computed from the runs of a ``baselines`` sweep.
 
-Plain runs (no loss, no switch) give the assembly costs; runs with a switch once assembled give
-the cost of a switch; runs with message loss give what loss adds. Growth exponents come from
-``analysis.fits.power_law`` over the largest sizes and are named by ``analysis.rule``.
+Plain runs (no loss, no switch) give the assembly costs, under each arrival regime (joins one
+at a time, and concurrent arrivals); runs with a switch once assembled give the cost of a
+switch; runs with message loss give what loss adds. Every method is charged by the same meter
+(model/protocol/baselines/meter.py). Growth exponents come from ``analysis.fits.power_law``
+over the largest sizes and are named by ``analysis.rule``.
 """
 
 from __future__ import annotations
@@ -51,12 +53,38 @@ KNOWS = {
 }
 #: The main fits use the sizes from this one up (the largest four of the sweep).
 MAIN_SIZES = 4
+#: The meter's quantities (model/protocol/baselines/meter.py), as (column, title, unit).
 QUANTITIES = (
-    ("messages_per_join", "messages per join", "messages"),
-    ("messages_total", "messages to assemble", "messages"),
-    ("max_messages_per_agent", "busiest agent's load (messages received)", "messages"),
+    ("messages_per_join", "messages per join (point to point)", "messages"),
+    ("messages_total", "messages to assemble (point to point; = receptions)", "messages"),
+    ("transmissions", "transmissions to assemble (a broadcast is one)", "transmissions"),
+    ("max_sent_per_agent", "busiest agent by messages sent (point to point)", "messages"),
+    ("max_transmissions_per_agent", "busiest agent by transmissions", "transmissions"),
+    ("max_messages_per_agent", "busiest agent by receptions", "messages"),
+    ("slot_changes", "slot changes of placed members", "slot changes"),
+    ("max_slot_changes_per_agent", "busiest agent by slot changes", "slot changes"),
+    ("travel", "distance travelled by placed members (d)", "d"),
+    ("max_travel_per_agent", "busiest agent by distance travelled (d)", "d"),
     ("time_to_rest", "time to rest", "time units"),
     ("side_difference_max", "largest side difference during assembly", "followers"),
+)
+#: What the wave engine (the thesis's beyond the common sizes) counts: no meter of motion.
+BEYOND = ("messages_per_join", "messages_total", "max_messages_per_agent", "time_to_rest")
+#: The figures drawn for concurrent arrivals too (every quantity has one for joins one at a time).
+CONCURRENT_FIGURES = ("messages_total", "transmissions", "slot_changes", "time_to_rest")
+#: The two arrival regimes, by the sweep's ``sequential`` value.
+REGIMES = {
+    True: "joins one at a time",
+    False: "concurrent arrivals (one per time unit, latency 1)",
+}
+HEADER = (
+    "The baselines are re-implementations from the thesis's summaries of their families "
+    "(Table 4.1, sections 2.3.2 and 2.3.3), not their authors' code; docs/baselines.md says, "
+    "for each choice, which source says so or that it is silent. Every method is charged by "
+    "the same meter: messages point to point (a broadcast to k agents is k), transmissions (a "
+    "broadcast is one), receptions, slot changes of members already placed (one move in the "
+    "formation frame each, the thesis's balance and shift moves included) and the distance "
+    "they travel in units of d, and the busiest agent by each."
 )
 
 
@@ -70,9 +98,25 @@ def _no_failure(runs: pd.DataFrame) -> pd.Series:
     return runs["failures"] == 0 if "failures" in runs else pd.Series(True, index=runs.index)
 
 
-def _plain(runs: pd.DataFrame) -> pd.DataFrame:
+def _regime(runs: pd.DataFrame, sequential: bool | None) -> pd.Series:
+    if sequential is None or "sequential" not in runs:
+        return pd.Series(True, index=runs.index)
+    return runs["sequential"].astype(bool) == sequential
+
+
+def _plain(runs: pd.DataFrame, sequential: bool | None = True) -> pd.DataFrame:
+    """Runs with no loss, no switch and no failure, in one arrival regime (None: both)."""
     keep = (runs["loss"] == 0) & (runs["switches"].fillna("") == "") & _no_failure(runs)
+    keep &= _regime(runs, sequential)
     return runs[keep].assign(messages_per_join=runs["messages_total"] / (runs["n_agents"] - 1))
+
+
+def regimes(runs: pd.DataFrame) -> list[bool]:
+    """The arrival regimes the plain runs hold, one at a time first."""
+    if "sequential" not in runs:
+        return [True]
+    plain = _plain(runs, None)
+    return [r for r in REGIMES if (plain["sequential"].astype(bool) == r).any()]
 
 
 def _failed(runs: pd.DataFrame) -> pd.DataFrame:
@@ -89,6 +133,7 @@ def thesis_only(results: Results) -> Results:
         runs = runs[runs["protocol"] == "thesis"]
     if "loss" in runs:
         runs = runs[(runs["loss"] == 0) & (runs["switches"].fillna("") == "") & _no_failure(runs)]
+    runs = runs[_regime(runs, True)]  # (the rest of the report: joins one at a time)
     keys = set(runs["run_key"])
     joins = results.joins
     if len(joins):
@@ -115,43 +160,45 @@ def _start(runs: pd.DataFrame) -> int:
     return int(sizes[max(0, len(sizes) - MAIN_SIZES)])
 
 
-def measured_table(runs: pd.DataFrame, policy: str = "random") -> pd.DataFrame:
-    """Per method, at the largest n with this arrival policy: the means and growth exponents."""
-    everything = _plain(runs)
+def measured_table(
+    runs: pd.DataFrame, policy: str = "random", sequential: bool = True
+) -> pd.DataFrame:
+    """Per method, at the largest n with this arrival policy and regime: means and exponents."""
+    everything = _plain(runs, sequential)
     everything = everything[everything["arrival"] == policy]
     top = common_top(everything)
     plain = everything[everything["n_agents"] <= top]
     start = _start(plain)
     switched = runs[(runs["switches"].fillna("") != "") & (runs["loss"] == 0)]
-    switched = switched[switched["arrival"] == policy]
+    switched = switched[(switched["arrival"] == policy) & _regime(switched, sequential)]
     rows = []
-    for method in _methods(runs):
+    for method in _methods(everything):
         part = plain[plain["protocol"] == method]
         at = part[part["n_agents"] == top]
         row = {"method": method}
         for column, title, _ in QUANTITIES:
+            if column not in at:
+                continue
             row[f"{title} at n = {top}"] = round(float(at[column].mean()), 1)
             row[f"{title}: growth"] = _exponent(part, column, start)
         row[f"final side difference at n = {top}"] = round(float(at["side_difference"].mean()), 1)
-        moves = at["moves"].mean() if "moves" in at else float("nan")
-        row[f"slot changes of placed members at n = {top}"] = (
-            "not counted" if pd.isna(moves) else round(float(moves), 1)
-        )
-        sw = switched[switched["protocol"] == method]
-        sw_top = sw[sw["n_agents"] == top]
-        if sw.empty:
-            row[f"switch cost at n = {top}"] = "cannot switch"
-            row["switch cost: growth"] = "—"
-        else:
-            row[f"switch cost at n = {top}"] = round(float(sw_top["switch_messages"].mean()), 1)
-            row["switch cost: growth"] = _exponent(sw, "switch_messages", _start(sw))
+        if not switched.empty:
+            sw = switched[switched["protocol"] == method]
+            sw_top = sw[sw["n_agents"] == top]
+            if sw.empty:
+                row[f"switch cost at n = {top}"] = "cannot switch"
+                row["switch cost: growth"] = "—"
+            else:
+                row[f"switch cost at n = {top}"] = round(float(sw_top["switch_messages"].mean()), 1)
+                row["switch cost: growth"] = _exponent(sw, "switch_messages", _start(sw))
         beyond = everything[(everything["protocol"] == method)]
         big = int(beyond["n_agents"].max())
         if big > top:  # a method that goes on further (the thesis's, on the wave engine)
             at_big = beyond[beyond["n_agents"] == big]
-            for column, title, _ in QUANTITIES[:4]:
-                row[f"{title} at n = {big}"] = round(float(at_big[column].mean()), 1)
-                row[f"{title}: growth to n = {big}"] = _exponent(beyond, column, _start(beyond))
+            for column, title, _ in QUANTITIES:
+                if column in BEYOND:
+                    row[f"{title} at n = {big}"] = round(float(at_big[column].mean()), 1)
+                    row[f"{title}: growth to n = {big}"] = _exponent(beyond, column, _start(beyond))
         rows.append(row)
     return pd.DataFrame(rows).fillna("—")
 
@@ -161,11 +208,11 @@ def common_top(runs: pd.DataFrame) -> int:
     return int(min(runs[runs["protocol"] == m]["n_agents"].max() for m in _methods(runs)))
 
 
-def _by_metric(table: pd.DataFrame) -> pd.DataFrame:
+def _by_metric(table: pd.DataFrame, sequential: bool = True) -> pd.DataFrame:
     """A table per method turned round: one row per metric, one column per method."""
     turned = table.set_index("method").T.reset_index()
     turned.columns.name = None
-    return turned.rename(columns={"index": "measured (random arrivals)"})
+    return turned.rename(columns={"index": f"measured (random arrivals, {REGIMES[sequential]})"})
 
 
 def words_table(runs: pd.DataFrame) -> pd.DataFrame:
@@ -319,49 +366,86 @@ def _compare(title: str, values: dict[str, float], growth: dict[str, str]) -> st
     return text + "."
 
 
-def verdict(runs: pd.DataFrame) -> list[str]:
-    """Where the thesis's protocol wins and loses, from the measured means at the largest n."""
-    table = measured_table(runs)
-    if "thesis" not in set(table["method"]):
+def _losses(values: dict[str, float]) -> list[str]:
+    """The methods whose value is below the thesis's (lower is better for every cost)."""
+    if "thesis" not in values:
         return []
-    random = _plain(runs)
-    top = common_top(random[random["arrival"] == "random"])
-    out = []
-    titles = [(f"{t} at n = {top}", f"{t}: growth") for _, t, _ in QUANTITIES]
-    titles.append((f"switch cost at n = {top}", "switch cost: growth"))
-    for column, growth_column in titles:
+    mine = values["thesis"]
+    return sorted((m for m, v in values.items() if v < mine), key=METHODS.index)
+
+
+def _regime_lines(runs: pd.DataFrame, sequential: bool) -> tuple[list[str], list[str]]:
+    """The comparison lines of one regime, and the quantities where the thesis's loses."""
+    table = measured_table(runs, sequential=sequential)
+    if "thesis" not in set(table["method"]):
+        return [], []
+    plain = _plain(runs, sequential)
+    top = common_top(plain[plain["arrival"] == "random"])
+    out, lost = [], []
+    titles = [(t, f"{t} at n = {top}", f"{t}: growth") for _, t, _ in QUANTITIES]
+    titles.append(("switch cost", f"switch cost at n = {top}", "switch cost: growth"))
+    for title, column, growth_column in titles:
+        if column not in table:
+            continue
         keep = table[pd.to_numeric(table[column], errors="coerce").notna()]
         values = dict(zip(keep["method"], keep[column].astype(float), strict=True))
         growth = dict(zip(keep["method"], keep[growth_column], strict=True))
-        line = _compare(column, values, growth)
+        losers = _losses(values)
+        line = _compare(f"{REGIMES[sequential].capitalize()}, {column}", values, growth)
         if line is not None:
             out.append(line)
+            if losers:
+                lost.append(f"{title} (to {', '.join(losers)})")
+    return out, lost
+
+
+def verdict(runs: pd.DataFrame) -> list[str]:
+    """Where the thesis's protocol wins and loses, from the measured means at the largest n,
+    under each arrival regime, then its heals; last, the list of where it loses."""
+    out: list[str] = []
+    losses: list[str] = []
+    for sequential in regimes(runs):
+        lines, lost = _regime_lines(runs, sequential)
+        out += lines
+        if lost:
+            losses.append(f"{REGIMES[sequential]}: {'; '.join(lost)}")
     heals = heal_table(runs)
+    lost_heals = []
     for who in ("a random member", "the leader"):
         part = heals[heals["failed member"] == who] if not heals.empty else heals
         if part.empty:
             continue
-        column = next(c for c in part.columns if c.startswith("heal messages at"))
-        values = dict(zip(part["method"], part[column], strict=True))
-        growth = dict(zip(part["method"], part["heal messages: growth"], strict=True))
-        line = _compare(f"{column}, {who} failed", values, growth)
-        if line is not None:
-            out.append(line)
+        for kind in ("messages", "time"):
+            column = next(c for c in part.columns if c.startswith(f"heal {kind} at"))
+            values = dict(zip(part["method"], part[column], strict=True))
+            growth = dict(zip(part["method"], part[f"heal {kind}: growth"], strict=True))
+            losers = _losses(values)
+            line = _compare(f"{column}, {who} failed", values, growth)
+            if line is not None:
+                out.append(line)
+                if losers:
+                    lost_heals.append(f"heal {kind}, {who} failed (to {', '.join(losers)})")
+    if lost_heals:
+        losses.append(f"heals: {'; '.join(lost_heals)}")
+    if out:
+        where = " | ".join(losses) if losses else "nowhere among these quantities"
+        out.append(f"Where the thesis's protocol loses: {where}.")
     return out
 
 
 def blocks(results: Results, out: Path) -> list[Block]:
     """The section's blocks; its figures are written into out."""
     runs = results.runs
-    plain = _plain(runs)
-    random = plain[plain["arrival"] == "random"]
+    plain = _plain(runs, None)
     found: list[Block] = [
         Block("h2", "Table 4.1, measured"),
+        Block("p", HEADER),
         Block(
             "p",
             f"{len(runs)} runs of {', '.join(_methods(runs))} on the same message network, "
-            "arrival script and metrics (docs/baselines.md): "
-            f"{len(plain)} plain runs (no loss, no switch), "
+            "arrival script and meter (docs/baselines.md): "
+            f"{len(plain)} plain runs (no loss, no switch, no failure; "
+            f"{int(_regime(plain, False).sum())} of them with concurrent arrivals), "
             f"{int((runs['switches'].fillna('') != '').sum())} with a switch once assembled, "
             f"{int((runs['loss'] > 0).sum())} with message loss, "
             f"{len(_failed(runs))} with a failure once assembled; "
@@ -369,14 +453,27 @@ def blocks(results: Results, out: Path) -> list[Block]:
             "method's shape. The thesis's words first, then the numbers.",
         ),
         Block("table", table=words_table(runs)),
-        Block(
-            "p",
-            "Measured, random arrivals, joins one at a time: means at the largest n and growth "
-            f"exponents over the largest {MAIN_SIZES} sizes all methods reach; the thesis's "
-            "protocol also on the wave engine beyond them, with its exponent over its own "
-            f"largest {MAIN_SIZES} sizes. {RULE}",
-        ),
-        Block("table", table=_by_metric(measured_table(runs))),
+    ]
+    for sequential in regimes(runs):
+        found += [
+            Block(
+                "p",
+                f"Measured, random arrivals, {REGIMES[sequential]}: means at the largest n "
+                f"and growth exponents over the largest {MAIN_SIZES} sizes all methods reach"
+                + (
+                    "; the thesis's protocol also on the wave engine beyond them, with its "
+                    f"exponent over its own largest {MAIN_SIZES} sizes (the wave engine has no "
+                    "meter of motion)"
+                    if sequential
+                    else ""
+                )
+                + f". {RULE}",
+            ),
+            Block(
+                "table", table=_by_metric(measured_table(runs, sequential=sequential), sequential)
+            ),
+        ]
+    found += [
         Block("h2", "Table 4.1, measured: where the thesis's protocol wins and loses"),
         Block("list", items=verdict(runs)),
         Block("h2", "Table 4.1, measured: balance per arrival policy"),
@@ -388,22 +485,31 @@ def blocks(results: Results, out: Path) -> list[Block]:
             Block("h2", "Table 4.1, measured: the cost to heal a failure"),
             Block(
                 "p",
-                "One member fails once the formation has assembled (random arrivals): its "
-                "neighbours notice at the first missed beacon deadline (the same beacons and "
-                "timeout for every method), and the heal runs until the formation is at rest "
-                "again. templates has no heal and is left out; assigned elects a new leader by "
-                "the bully algorithm.",
+                "One member fails once the formation has assembled (random arrivals, joins one "
+                "at a time): its neighbours notice at the first missed beacon deadline (the "
+                "same beacons and timeout for every method), and the heal runs until the "
+                "formation is at rest again. templates has no heal and is left out; assigned's "
+                "failed leader is succeeded by the highest id, as every agent knows the ids.",
             ),
             Block("table", table=heals),
         ]
     lossy = loss_table(runs)
     if not lossy.empty:
         found += [Block("h2", "Table 4.1, measured: message loss"), Block("table", table=lossy)]
-    for column, title, unit in QUANTITIES:
-        fig = figure(random, column, title, unit)
-        if fig is not None:
-            image = plots.save(fig, out, f"table41_{column}")
-            found.append(Block("figure", f"{title} against n, per method", image=image))
+    for sequential in regimes(runs):
+        random = _plain(runs, sequential)
+        random = random[random["arrival"] == "random"]
+        suffix = "" if sequential else "_concurrent"
+        for column, title, unit in QUANTITIES:
+            if column not in random or not (sequential or column in CONCURRENT_FIGURES):
+                continue
+            fig = figure(random, column, f"{title}, {REGIMES[sequential]}", unit)
+            if fig is not None:
+                image = plots.save(fig, out, f"table41_{column}{suffix}")
+                found.append(
+                    Block("figure", f"{title} against n, per method ({REGIMES[sequential]})",
+                          image=image)
+                )  # fmt: skip
     failed = _failed(runs)
     for target, who in (("random", "a random member"), ("leader", "the leader")):
         part = failed[(failed["fail_target"] == target) & (failed["arrival"] == "random")]

@@ -12,6 +12,7 @@ from typing import Any
 from batch.sweep import PARAMETER_KEYS, RunSpec
 from model import FormationModel, __version__
 from model.protocol.baselines import BaselineSignal, side_difference, violations
+from model.protocol.baselines.meter import Meter
 from model.protocol.state import NOT_MESSAGES, Alignment, Role, Signal
 
 MESSAGE_COLUMNS = {
@@ -114,6 +115,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     try:
         model = FormationModel(rng=spec.seed, **spec.kwargs)
         worst = side_meter(model)
+        meter = Meter(model)  # (issue 31: every method's costs counted the same way)
         snapshot = model.run_to_rest(max_time=spec.max_time, time_limit=spec.time_limit)
         problems = violations(snapshot, spec.kwargs.get("protocol", "thesis"))
     except Exception as exc:  # a run that raises is recorded, and the sweep goes on
@@ -142,6 +144,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
             "side_difference_max": max(worst[0], side_difference(snapshot)),
             "moves": float(getattr(model.controller, "moves", math.nan)),  # baselines only
             **cause_totals(model),
+            **meter.columns(),
             **heal_columns(snapshot["heals"]),
             "final_formation": snapshot["formation"],
             "end_time": snapshot["time"],

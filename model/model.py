@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -74,6 +74,10 @@ class FormationModel(Model):
     cannot run (``events`` with ``n_agents``, ``timed_moves`` without a velocity, the wave
     engine with loss ...) raise a one-line ValueError here.
     """
+
+    #: Called with (agent, dx, dy) at every move of an agent in the frame, if set (issue 31:
+    #: model.protocol.baselines.meter counts every method's slot changes the same way).
+    motion_meter: Callable[[Any, float, float], None] | None = None
 
     def __init__(self, *args: Any, **keywords: Any) -> None:
         p = resolve(keywords, args)  # every keyword (model.params.KEYWORDS), defaults filled in

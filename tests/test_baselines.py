@@ -278,10 +278,19 @@ seeds = 2
 protocol = ["thesis", "assigned", "friends", "templates"]
 n_agents = [4, 6, 8]
 arrival = ["random", "right_end"]
-sequential = true
+sequential = [true, false]
 arrival_interval = 1.0
 switches = [[], ["line@100000"]]
 failures = [0, 1]
+[[exclude]]
+sequential = false
+arrival = "right_end"
+[[exclude]]
+sequential = false
+switches = ["line@100000"]
+[[exclude]]
+sequential = false
+failures = 1
 [[exclude]]
 protocol = "templates"
 switches = ["line@100000"]
@@ -306,12 +315,19 @@ def test_the_measured_table_is_the_runs_means(tmp_path):
     assert outcome.failed == 0
     results = load(tmp_path / "out")
     runs = results.runs
+    assert table41.regimes(runs) == [True, False]
+    for sequential in (True, False):
+        table = table41.measured_table(runs, sequential=sequential)
+        plain = runs[
+            (runs["switches"] == "") & (runs["failures"] == 0) & (runs["arrival"] == "random")
+            & (runs["sequential"] == sequential)
+        ]  # fmt: skip
+        for method in ("thesis", "assigned", "friends", "templates"):
+            row = table[table["method"] == method].iloc[0]
+            mine = plain[(plain["protocol"] == method) & (plain["n_agents"] == 8)]
+            for column, title, _ in table41.QUANTITIES[1:]:
+                assert row[f"{title} at n = 8"] == round(mine[column].mean(), 1), column
     table = table41.measured_table(runs)
-    plain = runs[(runs["switches"] == "") & (runs["failures"] == 0) & (runs["arrival"] == "random")]
-    for method in ("thesis", "assigned", "friends", "templates"):
-        row = table[table["method"] == method].iloc[0]
-        mine = plain[(plain["protocol"] == method) & (plain["n_agents"] == 8)]
-        assert row["messages to assemble at n = 8"] == round(mine["messages_total"].mean(), 1)
     assert table.loc[table["method"] == "templates", "switch cost at n = 8"].item() == (
         "cannot switch"
     )
@@ -319,10 +335,16 @@ def test_the_measured_table_is_the_runs_means(tmp_path):
     assert (friends["switch_messages"] == friends["n_agents"] - 1).all()  # its formula
     heals = table41.heal_table(runs)
     assert set(heals["method"]) == {"thesis", "assigned", "friends"}
+    lines = table41.verdict(runs)
+    assert lines[-1].startswith("Where the thesis's protocol loses: ")
+    assert any(line.startswith("Concurrent arrivals") for line in lines)
     text = to_markdown(table41.blocks(results, tmp_path))
     assert "## Table 4.1, measured" in text and "cost to heal" in text
+    assert "re-implementations from the thesis's summaries" in text
     assert (tmp_path / "table41_messages_per_join.png").exists()
-    assert table41.thesis_only(results).runs["protocol"].eq("thesis").all()
+    assert (tmp_path / "table41_time_to_rest_concurrent.png").exists()
+    thesis = table41.thesis_only(results).runs
+    assert thesis["protocol"].eq("thesis").all() and thesis["sequential"].all()
 
 
 @settings(max_examples=25, deadline=None)

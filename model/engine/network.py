@@ -79,6 +79,7 @@ class Network:
         self.signal_counts: defaultdict[str, int] = defaultdict(int)
         self.cause_counts: defaultdict[tuple[str, int], int] = defaultdict(int)
         self.receiver_counts: defaultdict[int, int] = defaultdict(int)
+        self.sender_counts: defaultdict[int, int] = defaultdict(int)  # (issue 31: the meter)
         self.last_delivery = 0.0
         self.trace: list[dict] | None = None
         self.reliable: ReliableLinks | None = None
@@ -129,6 +130,8 @@ class Network:
             self.signal_counts[_NAMES[signal]] += 1
             self.cause_counts[message.cause] += 1
             self.receiver_counts[message.receiver.unique_id] += 1
+            if sender is not None:
+                self.sender_counts[sender.unique_id] += 1
         if self.trace is not None:
             self.trace.append({**message.describe(), "due": due})
         if due < self.event_time:

@@ -194,6 +194,8 @@ class FormationAgent(ContinuousSpaceAgent):
         """Move by (dx, dy) in the formation frame, in units of d."""
         if dx == 0 and dy == 0:
             return
+        if self.model.motion_meter is not None:  # (issue 31: every method's moves, one meter)
+            self.model.motion_meter(self, dx, dy)
         timed = self.model.timed_moves  # (without timed moves there is no motion to start)
         start = self.shown_offset(self.model.time) if timed else None
         offset = self.offset
