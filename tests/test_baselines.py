@@ -158,7 +158,6 @@ def test_a_switch_costs_the_formula(protocol, start, target, n, seed):
         ({"protocol": "assigned", "engine": "waves"}, "assigned runs on the message engine"),
         ({"protocol": "templates", "failures": 1}, "templates has no heal"),
         ({"protocol": "templates", "leaves": 1}, "templates has no heal"),
-        ({"protocol": "templates", "mode": "spatial", "arrival": None}, "templates has scripted"),
         ({"protocol": "bully"}, "protocol 'bully': expected one of thesis, assigned"),
     ],
 )
@@ -414,3 +413,30 @@ def test_assigned_heals_with_loss_and_unbounded_latency(shape, n, target, link, 
     snap = model.run_to_rest()
     assert snap["at_rest"] and violations(snap, "assigned") == []
     assert [h["valid"] for h in snap["heals"]] == [True]
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.sampled_from(METHODS), st.integers(2, 12), st.integers(0, 2**16))
+def test_the_baselines_assemble_in_spatial_mode(protocol, n, seed):
+    # issue 31: free agents find the formation by the same beacons; each method joins its way
+    model = FormationModel(n_agents=n, protocol=protocol, mode="spatial", rng=seed)
+    snap = model.run_to_rest(max_time=20000)
+    assert snap["at_rest"], snap.get("not_at_rest")
+    assert violations(snap, protocol) == [] and snap["metrics"]["joins"] == n - 1
+
+
+@given(
+    st.integers(0, 6), st.integers(0, 6), st.floats(-8, 8), st.floats(-2, 10),
+    st.sampled_from(["wedge", "line"]),
+)  # fmt: skip
+def test_templates_in_spatial_mode_heads_for_the_nearest_free_point(left, right, x, y, shape):
+    from model.protocol.baselines.common import Note
+    from model.world.geometry import ideal_slot
+
+    model = FormationModel(n_agents=1, protocol="templates", mode="spatial", formation=shape)
+    templates, leader = model.controller, model.controller.ledger.leader
+    templates.ends.update(left=left, right=right)
+    chosen = templates._side_for(leader, Note(position=(x, y)))
+    far = {s: math.dist((x, y), ideal_slot(Formation(shape), s, k + 1))
+           for s, k in (("left", left), ("right", right))}  # fmt: skip
+    assert far[chosen] <= min(far.values())

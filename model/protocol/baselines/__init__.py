@@ -41,7 +41,6 @@ PROTOCOLS = ("thesis", *BASELINES)
 _LACKS: dict[str, tuple[tuple[str, Callable[[Any], bool], str], ...]] = {
     name: (
         ("engine", lambda v: v != "messages", "runs on the message engine only"),
-        ("mode", lambda v: v != "scripted", "has scripted arrivals only (no beacon search)"),
         ("departures", bool, "takes failures and leaves by the failures and leaves keywords only"),
     )
     for name in BASELINES
