@@ -104,18 +104,38 @@ def _regime(runs: pd.DataFrame, sequential: bool | None) -> pd.Series:
     return runs["sequential"].astype(bool) == sequential
 
 
+def _spatial(runs: pd.DataFrame) -> pd.Series:
+    if "mode" not in runs:
+        return pd.Series(False, index=runs.index)
+    return runs["mode"] == "spatial"
+
+
+def _clean(runs: pd.DataFrame) -> pd.Series:
+    return (runs["loss"] == 0) & (runs["switches"].fillna("") == "") & _no_failure(runs)
+
+
 def _plain(runs: pd.DataFrame, sequential: bool | None = True) -> pd.DataFrame:
-    """Runs with no loss, no switch and no failure, in one arrival regime (None: both)."""
-    keep = (runs["loss"] == 0) & (runs["switches"].fillna("") == "") & _no_failure(runs)
-    keep &= _regime(runs, sequential)
-    return runs[keep].assign(messages_per_join=runs["messages_total"] / (runs["n_agents"] - 1))
+    """Scripted runs with no loss, no switch and no failure, in one arrival regime (None: both)."""
+    return _per_join(runs[_clean(runs) & _regime(runs, sequential) & ~_spatial(runs)])
+
+
+def spatial_plain(runs: pd.DataFrame) -> pd.DataFrame:
+    """Spatial-mode runs with no loss, no switch and no failure."""
+    return _per_join(runs[_clean(runs) & _spatial(runs)])
+
+
+def _per_join(runs: pd.DataFrame) -> pd.DataFrame:
+    # (from the rows kept: assigning a Series to an empty frame would bring its whole index)
+    return runs.assign(messages_per_join=runs["messages_total"] / (runs["n_agents"] - 1))
 
 
 def regimes(runs: pd.DataFrame) -> list[bool]:
     """The arrival regimes the plain runs hold, one at a time first."""
+    plain = _plain(runs, None)
+    if plain.empty:
+        return []
     if "sequential" not in runs:
         return [True]
-    plain = _plain(runs, None)
     return [r for r in REGIMES if (plain["sequential"].astype(bool) == r).any()]
 
 
@@ -133,7 +153,8 @@ def thesis_only(results: Results) -> Results:
         runs = runs[runs["protocol"] == "thesis"]
     if "loss" in runs:
         runs = runs[(runs["loss"] == 0) & (runs["switches"].fillna("") == "") & _no_failure(runs)]
-    runs = runs[_regime(runs, True)]  # (the rest of the report: joins one at a time)
+    if (~_spatial(runs)).any():  # (the rest of the report: scripted joins one at a time)
+        runs = runs[_regime(runs, True) & ~_spatial(runs)]
     keys = set(runs["run_key"])
     joins = results.joins
     if len(joins):
@@ -199,6 +220,28 @@ def measured_table(
                 if column in BEYOND:
                     row[f"{title} at n = {big}"] = round(float(at_big[column].mean()), 1)
                     row[f"{title}: growth to n = {big}"] = _exponent(beyond, column, _start(beyond))
+        rows.append(row)
+    return pd.DataFrame(rows).fillna("—")
+
+
+def spatial_table(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per method, spatial mode, at the largest n all reach: the meter's means and exponents."""
+    everything = spatial_plain(runs)
+    if everything.empty:
+        return pd.DataFrame()
+    top = common_top(everything)
+    plain = everything[everything["n_agents"] <= top]
+    start = _start(plain)
+    rows = []
+    for method in _methods(plain):
+        part = plain[plain["protocol"] == method]
+        at = part[part["n_agents"] == top]
+        row = {"method": method}
+        for column, title, _ in QUANTITIES:
+            if column in at:
+                row[f"{title} at n = {top}"] = round(float(at[column].mean()), 1)
+                row[f"{title}: growth"] = _exponent(part, column, start)
+        row[f"final side difference at n = {top}"] = round(float(at["side_difference"].mean()), 1)
         rows.append(row)
     return pd.DataFrame(rows).fillna("—")
 
@@ -409,6 +452,25 @@ def verdict(runs: pd.DataFrame) -> list[str]:
         out += lines
         if lost:
             losses.append(f"{REGIMES[sequential]}: {'; '.join(lost)}")
+    spatial = spatial_table(runs)
+    if not spatial.empty and "thesis" in set(spatial["method"]):
+        top = common_top(spatial_plain(runs))
+        lost = []
+        for _, title, _ in QUANTITIES:
+            column = f"{title} at n = {top}"
+            if column not in spatial:
+                continue
+            keep = spatial[pd.to_numeric(spatial[column], errors="coerce").notna()]
+            values = dict(zip(keep["method"], keep[column].astype(float), strict=True))
+            growth = dict(zip(keep["method"], keep[f"{title}: growth"], strict=True))
+            losers = _losses(values)
+            line = _compare(f"Spatial mode, {column}", values, growth)
+            if line is not None:
+                out.append(line)
+                if losers:
+                    lost.append(f"{title} (to {', '.join(losers)})")
+        if lost:
+            losses.append(f"spatial mode: {'; '.join(lost)}")
     heals = heal_table(runs)
     lost_heals = []
     for who in ("a random member", "the leader"):
@@ -473,12 +535,30 @@ def blocks(results: Results, out: Path) -> list[Block]:
                 "table", table=_by_metric(measured_table(runs, sequential=sequential), sequential)
             ),
         ]
+    spatial = spatial_table(runs)
+    if not spatial.empty:
+        found += [
+            Block(
+                "p",
+                f"Measured in spatial mode ({len(spatial_plain(runs))} runs): free agents "
+                "scattered in the workspace find the formation by the same HELLO beacons and "
+                "join it each by its method (templates at the nearest free attachment point "
+                "it senses; assigned and friends by their ids and N); means at the largest n "
+                f"all methods reach and growth exponents over the largest {MAIN_SIZES} sizes.",
+            ),
+            Block("table", table=_by_metric(spatial).rename(
+                columns={"measured (random arrivals, joins one at a time)": "measured (spatial)"}
+            )),
+        ]  # fmt: skip
     found += [
         Block("h2", "Table 4.1, measured: where the thesis's protocol wins and loses"),
         Block("list", items=verdict(runs)),
-        Block("h2", "Table 4.1, measured: balance per arrival policy"),
-        Block("table", table=balance_table(runs)),
     ]
+    if not plain.empty:
+        found += [
+            Block("h2", "Table 4.1, measured: balance per arrival policy"),
+            Block("table", table=balance_table(runs)),
+        ]
     heals = heal_table(runs)
     if not heals.empty:
         found += [
