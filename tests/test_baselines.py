@@ -62,18 +62,28 @@ def test_every_run_comes_to_rest_and_passes_the_invariants_that_apply(kwargs):
         assert abs(roles.count("left_follower") - roles.count("right_follower")) <= 1
 
 
+def assigns_from_the_rules(snap: dict, formation: str) -> int:
+    """Assigns of an assembly by the book, whatever the timing: each newcomer its slot, and the
+    old end of the side it joins its new outer neighbour (no placed member changes slot)."""
+    roles = [a["role"] for a in snap["agents"]]
+    if formation == "column":
+        sides = [roles.count("right_follower") + roles.count("left_follower")]
+    else:
+        sides = [roles.count("left_follower"), roles.count("right_follower")]
+    return sum(sides) + sum(max(c - 1, 0) for c in sides)
+
+
 @PROFILE
 @given(runs("assigned"))
-def test_assigned_counts_every_round_by_its_signals(kwargs):
-    _, snap = run(kwargs)
+def test_assigned_sends_no_query_and_moves_no_placed_member(kwargs):
+    # issue 31: the leader's book holds every slot it gave; no position poll per arrival
+    model, snap = run(kwargs)
     joins = snap["joins"]
-    # one request per newcomer, forwarded once unless it met the leader; a reply per query
     assert by_signal(snap, "Join request") == len(joins)
     assert by_signal(snap, "Join forward") == sum(j["met_role"] != "leader" for j in joins)
-    assert by_signal(snap, "Position query") == by_signal(snap, "Position reply")
-    # the leader queries, in round k, the k agents it has placed before
-    assert by_signal(snap, "Position query") == sum(range(len(joins)))
-    assert by_signal(snap, "Assign") >= len(joins)  # every newcomer gets its slot
+    assert by_signal(snap, "Position reply") == by_signal(snap, "Coordinator") == 0
+    assert model.controller.moves == 0
+    assert by_signal(snap, "Assign") == assigns_from_the_rules(snap, kwargs["formation"])
 
 
 @PROFILE
@@ -84,21 +94,24 @@ def test_assigned_joins_one_at_a_time_cost_the_formula(kwargs):
     assert model.controller.moves == 0  # least travel moves only the newcomer
     sides = {"left": 0, "right": 0}
     for j in snap["joins"]:
-        m = j["size_before"]
-        updated = 1 + (sides[j["side"]] > 0)  # the newcomer, and the old end of its side
+        side = "right" if kwargs["formation"] == "column" else j["side"]
+        updated = 1 + (sides[side] > 0)  # the newcomer, and the old end of its side
         forward = j["met_role"] != "leader"
-        assert j["messages"] == 1 + forward + 2 * (m - 1) + updated
-        sides[j["side"]] += 1
+        assert j["messages"] == 1 + forward + updated  # O(1): no term in m
+        sides[side] += 1
 
 
 @PROFILE
 @given(runs("friends"))
-def test_friends_broadcast_to_every_agent_present(kwargs):
-    _, snap = run(kwargs)
+def test_friends_build_their_lists_from_the_heartbeats_they_hear(kwargs):
+    # issue 31: a newcomer's heartbeat is one transmission heard by the k agents present, each
+    # answers with its own; no list from the conductor (it broadcasts switches and heals only)
+    model, snap = run(kwargs)
     n = kwargs["n_agents"]
-    assert by_signal(snap, "Heartbeat") == n * (n - 1) // 2  # the k-th newcomer reaches k
-    if kwargs["sequential"]:  # the conductor's list reaches the k agents but itself
-        assert by_signal(snap, "Id list") == n * (n - 1) // 2
+    assert by_signal(snap, "Heartbeat") == n * (n - 1)  # the k-th newcomer's k, and k answers
+    assert by_signal(snap, "Id list") == 0
+    assert sum(model.controller.shared.values()) == sum(max(k - 1, 0) for k in range(1, n))
+    if kwargs["sequential"]:
         for j in snap["joins"]:
             assert j["messages"] == 2 * j["size_before"]
 
@@ -134,7 +147,7 @@ def test_a_switch_costs_the_formula(protocol, start, target, n, seed):
     snap = model.run_to_rest()
     assert snap["formation"] == target and violations(snap, protocol) == []
     cost = model.network.total - before
-    assert cost == (3 * (n - 1) if protocol == "assigned" else n - 1)
+    assert cost == n - 1  # an Assign (a list) to every follower, no query
     assert model.network.by_cause[("switch", 0)] == cost
 
 
@@ -145,12 +158,6 @@ def test_a_switch_costs_the_formula(protocol, start, target, n, seed):
         ({"protocol": "assigned", "engine": "waves"}, "assigned runs on the message engine"),
         ({"protocol": "templates", "failures": 1}, "templates has no heal"),
         ({"protocol": "templates", "leaves": 1}, "templates has no heal"),
-        ({"protocol": "assigned", "failures": 1, "loss": 0.1}, "needs loss-free links"),
-        (
-            {"protocol": "assigned", "failures": 1, "latency_model": "exponential"},
-            "needs bounded latency",
-        ),
-        ({"protocol": "templates", "mode": "spatial", "arrival": None}, "templates has scripted"),
         ({"protocol": "bully"}, "protocol 'bully': expected one of thesis, assigned"),
     ],
 )
@@ -245,14 +252,17 @@ def test_a_failure_heals_to_a_valid_formation_at_its_cost(
     assert len(heals) == failures and all(h["valid"] for h in heals)
     leaders = [h for h in heals if h["role"] == "leader"]
     if protocol == "assigned":
-        assert by_signal(snap, "Position query") == by_signal(snap, "Position reply")
-        assert model.controller.elections == len(leaders)
-        # the coordinator tells every member but itself
-        assert by_signal(snap, "Coordinator") == sum(h["size_before"] - 2 for h in leaders)
-        for h in heals:
-            if h["role"] != "leader":  # reports, positions of the m - 2 followers, assigns
-                m = h["size_before"]
-                assert 2 * (m - 2) <= h["messages"] <= 2 + 2 * (m - 2) + (m - 2)
+        # issue 31: the highest id succeeds a failed leader, no election; it asks every member
+        # but itself for the slot it holds (a Coordinator and a Position reply each): O(m)
+        assert model.controller.takeovers == len(leaders)
+        queries = sum(h["size_before"] - 2 for h in leaders)
+        assert by_signal(snap, "Coordinator") == by_signal(snap, "Position reply") == queries
+        moves = model.controller.moves
+        assert moves <= 3 * failures  # the heir to the origin, its slot filled, one rebalance
+        for h in heals:  # reports, the roster's answers (a leader's heal), the assigns
+            m = h["size_before"]
+            asked = 2 * (m - 2) if h["role"] == "leader" else 0
+            assert asked <= h["messages"] <= 2 + asked + 2 + 5 * moves
     else:
         for h in heals:  # up to two reports, then the list to all m - 2 but the conductor
             m = h["size_before"]
@@ -267,10 +277,19 @@ seeds = 2
 protocol = ["thesis", "assigned", "friends", "templates"]
 n_agents = [4, 6, 8]
 arrival = ["random", "right_end"]
-sequential = true
+sequential = [true, false]
 arrival_interval = 1.0
 switches = [[], ["line@100000"]]
 failures = [0, 1]
+[[exclude]]
+sequential = false
+arrival = "right_end"
+[[exclude]]
+sequential = false
+switches = ["line@100000"]
+[[exclude]]
+sequential = false
+failures = 1
 [[exclude]]
 protocol = "templates"
 switches = ["line@100000"]
@@ -295,12 +314,19 @@ def test_the_measured_table_is_the_runs_means(tmp_path):
     assert outcome.failed == 0
     results = load(tmp_path / "out")
     runs = results.runs
+    assert table41.regimes(runs) == [True, False]
+    for sequential in (True, False):
+        table = table41.measured_table(runs, sequential=sequential)
+        plain = runs[
+            (runs["switches"] == "") & (runs["failures"] == 0) & (runs["arrival"] == "random")
+            & (runs["sequential"] == sequential)
+        ]  # fmt: skip
+        for method in ("thesis", "assigned", "friends", "templates"):
+            row = table[table["method"] == method].iloc[0]
+            mine = plain[(plain["protocol"] == method) & (plain["n_agents"] == 8)]
+            for column, title, _ in table41.QUANTITIES[1:]:
+                assert row[f"{title} at n = 8"] == round(mine[column].mean(), 1), column
     table = table41.measured_table(runs)
-    plain = runs[(runs["switches"] == "") & (runs["failures"] == 0) & (runs["arrival"] == "random")]
-    for method in ("thesis", "assigned", "friends", "templates"):
-        row = table[table["method"] == method].iloc[0]
-        mine = plain[(plain["protocol"] == method) & (plain["n_agents"] == 8)]
-        assert row["messages to assemble at n = 8"] == round(mine["messages_total"].mean(), 1)
     assert table.loc[table["method"] == "templates", "switch cost at n = 8"].item() == (
         "cannot switch"
     )
@@ -308,10 +334,16 @@ def test_the_measured_table_is_the_runs_means(tmp_path):
     assert (friends["switch_messages"] == friends["n_agents"] - 1).all()  # its formula
     heals = table41.heal_table(runs)
     assert set(heals["method"]) == {"thesis", "assigned", "friends"}
+    lines = table41.verdict(runs)
+    assert lines[-1].startswith("Where the thesis's protocol loses: ")
+    assert any(line.startswith("Concurrent arrivals") for line in lines)
     text = to_markdown(table41.blocks(results, tmp_path))
     assert "## Table 4.1, measured" in text and "cost to heal" in text
+    assert "re-implementations from the thesis's summaries" in text
     assert (tmp_path / "table41_messages_per_join.png").exists()
-    assert table41.thesis_only(results).runs["protocol"].eq("thesis").all()
+    assert (tmp_path / "table41_time_to_rest_concurrent.png").exists()
+    thesis = table41.thesis_only(results).runs
+    assert thesis["protocol"].eq("thesis").all() and thesis["sequential"].all()
 
 
 @settings(max_examples=25, deadline=None)
@@ -359,5 +391,52 @@ def test_a_graceful_leave_costs_a_notice_and_the_heal(
         m = h["size_before"]
         if protocol == "friends":
             assert h["messages"] == 1 + (m - 2)
-        else:  # positions of the m - 2 followers left, and up to one assign each
-            assert 1 + 2 * (m - 2) <= h["messages"] <= 1 + 3 * (m - 2)
+        else:  # the book goes with the hand-over: no query, the assigns of the slots changed
+            assert 1 <= h["messages"] <= 1 + 2 + 5 * model.controller.moves
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    st.sampled_from(FORMATIONS),
+    st.integers(3, 20),
+    st.sampled_from(["random", "leader"]),
+    st.sampled_from([(0.1, "uniform"), (0.0, "exponential"), (0.1, "exponential")]),
+    st.integers(0, 2**16),
+)
+def test_assigned_heals_with_loss_and_unbounded_latency(shape, n, target, link, seed):
+    # issue 31: no election timeout any more, so nothing to refuse
+    loss, latency_model = link
+    model = FormationModel(
+        n_agents=n, formation=shape, arrival_interval=2.0, latency_model=latency_model,
+        loss=loss, failures=1, fail_target=target, rng=seed, protocol="assigned",
+    )  # fmt: skip
+    snap = model.run_to_rest()
+    assert snap["at_rest"] and violations(snap, "assigned") == []
+    assert [h["valid"] for h in snap["heals"]] == [True]
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.sampled_from(METHODS), st.integers(2, 12), st.integers(0, 2**16))
+def test_the_baselines_assemble_in_spatial_mode(protocol, n, seed):
+    # issue 31: free agents find the formation by the same beacons; each method joins its way
+    model = FormationModel(n_agents=n, protocol=protocol, mode="spatial", rng=seed)
+    snap = model.run_to_rest(max_time=20000)
+    assert snap["at_rest"], snap.get("not_at_rest")
+    assert violations(snap, protocol) == [] and snap["metrics"]["joins"] == n - 1
+
+
+@given(
+    st.integers(0, 6), st.integers(0, 6), st.floats(-8, 8), st.floats(-2, 10),
+    st.sampled_from(["wedge", "line"]),
+)  # fmt: skip
+def test_templates_in_spatial_mode_heads_for_the_nearest_free_point(left, right, x, y, shape):
+    from model.protocol.baselines.common import Note
+    from model.world.geometry import ideal_slot
+
+    model = FormationModel(n_agents=1, protocol="templates", mode="spatial", formation=shape)
+    templates, leader = model.controller, model.controller.ledger.leader
+    templates.ends.update(left=left, right=right)
+    chosen = templates._side_for(leader, Note(position=(x, y)))
+    far = {s: math.dist((x, y), ideal_slot(Formation(shape), s, k + 1))
+           for s, k in (("left", left), ("right", right))}  # fmt: skip
+    assert far[chosen] <= min(far.values())

@@ -4,7 +4,8 @@ slots and links, and the join records it writes into the Ledger (docs/baselines.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections import defaultdict
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import TYPE_CHECKING, Any
@@ -24,22 +25,18 @@ Slot = tuple[str, int]
 LEADER_SLOT: Slot = ("leader", 0)
 
 
-class BaselineSignal(StrEnum):  # (ELECTION_TIMER is no message: see UNCOUNTED)
+class BaselineSignal(StrEnum):
     """The messages of the baseline protocols (their names are the Network's tally keys)."""
 
     # assigned (docs/baselines.md, "assigned")
     JOIN_REQUEST = "Join request"
     JOIN_FORWARD = "Join forward"
-    POSITION_QUERY = "Position query"
     POSITION_REPLY = "Position reply"
     ASSIGN = "Assign"
     FAILURE_REPORT = "Failure report"
     LEAVE_NOTICE = "Leave notice"
     HAND_OVER = "Hand-over"
-    ELECTION = "Election"
-    ELECTION_ANSWER = "Election answer"
     COORDINATOR = "Coordinator"
-    ELECTION_TIMER = "Election timer"  # a timeout an agent sets itself: never counted
     # friends
     HEARTBEAT = "Heartbeat"
     ID_LIST = "Id list"
@@ -49,8 +46,9 @@ class BaselineSignal(StrEnum):  # (ELECTION_TIMER is no message: see UNCOUNTED)
     ATTACH = "Attach"
 
 
-#: Baseline signals that are no message between agents (the Network does not count them).
-UNCOUNTED = frozenset({BaselineSignal.ELECTION_TIMER})
+#: Baseline signals that are no message between agents (the Network does not count them):
+#: none since the bully election and its timer went (issue 31).
+UNCOUNTED: frozenset[BaselineSignal] = frozenset()
 
 
 @dataclass(slots=True)
@@ -108,6 +106,7 @@ class BaselineController:
         self.ledger = ledger
         self.handlers: dict[BaselineSignal, Callable[[Message], None]] = {}
         self.moves = 0  # slot changes of members already in formation (the newcomer's not)
+        self.shared: defaultdict[int, int] = defaultdict(int)  # receptions beyond the first
         self.meta: dict[FormationAgent, dict[str, Any]] = {}
         self.fired_counts: dict[str, int] = {}
 
@@ -160,6 +159,23 @@ class BaselineController:
     ) -> None:
         """Put one message in flight."""
         self.send_message(Message(signal, sender, receiver, cause, note or Note()))  # type: ignore[arg-type]
+
+    def broadcast(
+        self,
+        signal: BaselineSignal,
+        sender: FormationAgent,
+        receivers: Iterable[FormationAgent],
+        cause: Any,
+        note: Note | None = None,
+    ) -> None:
+        """One transmission heard by every receiver: a message each, counted once as sent."""
+        note = note or Note()
+        heard = 0
+        for receiver in receivers:
+            self.send(signal, sender, receiver, cause, note)
+            heard += 1
+        if heard > 1:  # the Network counts a message per receiver: k - 1 are no transmission
+            self.shared[sender.unique_id] += heard - 1
 
     def take_slot(
         self,
