@@ -158,7 +158,10 @@ def fit_growth(results: Results, seed: int = 0) -> pd.DataFrame:
                 window = _fit(part, column, w, seed, interval=False)
                 row[f"k(n>={w})"] = np.nan if window is None else window.exponent
             rows.append(row)
-    return pd.DataFrame(rows)
+    columns = ["quantity", "title", "formation", "arrival", "exponent", "low", "high"]
+    columns += ["interval", "growth", "growth from", "r2", "points"]
+    columns += [f"k(n>={w})" for w in starts]
+    return pd.DataFrame(rows, columns=columns)  # (the columns even with no group to fit)
 
 
 def window_columns(fits: pd.DataFrame) -> list[str]:

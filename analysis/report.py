@@ -70,7 +70,9 @@ def _figure(fig: Figure | None, out: Path, stem: str, caption: str) -> list[Bloc
     return [Block("figure", caption, image=plots.save(fig, out, stem))]
 
 
-def _window_figure(tables: Tables) -> Figure:
+def _window_figure(tables: Tables) -> Figure | None:
+    if tables.fits.empty:
+        return None  # (no growth was fitted: spatial runs have no arrival policy to group by)
     fig = Figure(figsize=(7.5, 4.6))
     ax = fig.subplots()
     plots.draw_windows(ax, tables.fits, list(WINDOW_QUANTITIES))

@@ -36,3 +36,16 @@ def test_the_spatial_table_is_the_runs_means(tmp_path):
     text = to_markdown(table41.blocks(results, tmp_path))
     assert "Measured in spatial mode" in text
     assert table41.thesis_only(results).runs["protocol"].eq("thesis").all()
+
+
+def test_the_whole_report_is_written_for_a_spatial_results_folder(tmp_path):
+    """It raised KeyError 'quantity': spatial runs have no arrival policy, so no growth fit."""
+    from analysis.report import write_report
+    from batch.runner import run_sweep
+    from batch.sweep import parse_sweep
+
+    outcome = run_sweep(parse_sweep(TINY_SPATIAL, "tiny"), str(tmp_path / "out"), progress=False)
+    assert outcome.failed == 0
+    write_report(tmp_path / "out", tmp_path / "report")
+    text = (tmp_path / "report" / "report.md").read_text(encoding="utf-8")
+    assert "Measured in spatial mode" in text and "## Verdict" in text
