@@ -19,11 +19,6 @@ if TYPE_CHECKING:
 
 LEFT, RIGHT = "left", "right"
 
-#: The compiled engine's form of each action it covers, written next to its Python form: numba
-#: statements over the arrays of ``model.engine.compiled.layout`` (agent ``a``, received message
-#: ``m``, outgoing payload ``P[OUT]``; the vocabulary is in ``model/engine/compiled/generate.py``).
-KERNEL_FORMS: dict[str, str] = {}
-
 
 class Context:
     """What one firing of a row works on."""
@@ -73,15 +68,9 @@ def act_f(ctx: Context) -> None:
         ctx.agent.move_by(0.0, 1.0)
 
 
-KERNEL_FORMS["F"] = "if G[a, F] == FORMATION_WEDGE:\n    move_by(X, a, 0.0, 1.0)"
-
-
 def act_f2(ctx: Context) -> None:
     """F2: go forward two positions."""
     ctx.agent.move_by(0.0, 2.0)
-
-
-KERNEL_FORMS["F2"] = "move_by(X, a, 0.0, 2.0)"
 
 
 def act_fa(ctx: Context) -> None:
@@ -89,15 +78,9 @@ def act_fa(ctx: Context) -> None:
     ctx.agent.move_by(0.0, ctx.out.a)
 
 
-KERNEL_FORMS["FA"] = "move_by(X, a, 0.0, P[OUT, PA])"
-
-
 def act_wa(ctx: Context) -> None:
     """WA: wait while the formation covers A, i.e. fall back A in the formation frame."""
     ctx.agent.move_by(0.0, -ctx.out.a)
-
-
-KERNEL_FORMS["WA"] = "move_by(X, a, 0.0, -P[OUT, PA])"
 
 
 def act_mr(ctx: Context) -> None:
@@ -108,20 +91,9 @@ def act_mr(ctx: Context) -> None:
         ctx.agent.move_by(1.0, 0.0)
 
 
-KERNEL_FORMS["MR"] = (
-    "if G[a, F] == FORMATION_COLUMN:\n"
-    "    move_by(X, a, 0.0, -1.0)\n"
-    "else:\n"
-    "    move_by(X, a, 1.0, 0.0)"
-)
-
-
 def act_ml(ctx: Context) -> None:
     """ML: shift one slot outwards on the left."""
     ctx.agent.move_by(-1.0, 0.0)
-
-
-KERNEL_FORMS["ML"] = "move_by(X, a, -1.0, 0.0)"
 
 
 def act_mrb(ctx: Context) -> None:
@@ -129,24 +101,15 @@ def act_mrb(ctx: Context) -> None:
     ctx.agent.move_by(ctx.out.b, 0.0)
 
 
-KERNEL_FORMS["MRB"] = "move_by(X, a, P[OUT, PB], 0.0)"
-
-
 def act_mlb(ctx: Context) -> None:
     """MLB: move left the distance B."""
     ctx.agent.move_by(-ctx.out.b, 0.0)
-
-
-KERNEL_FORMS["MLB"] = "move_by(X, a, -P[OUT, PB], 0.0)"
 
 
 def act_mcb(ctx: Context) -> None:
     """MCB: move B to the right if C is even, else to the left."""
     sign = 1.0 if ctx.out.c % 2 == 0 else -1.0
     ctx.agent.move_by(sign * ctx.out.b, 0.0)
-
-
-KERNEL_FORMS["MCB"] = "move_by(X, a, (1.0 if int(P[OUT, PC]) % 2 == 0 else -1.0) * P[OUT, PB], 0.0)"
 
 
 def _place(ctx: Context, dx: float) -> None:
@@ -165,15 +128,9 @@ def act_mr_place(ctx: Context) -> None:
     _place(ctx, 1.0)
 
 
-KERNEL_FORMS["MR:place"] = "place(G, X, MP, a, m, 1.0)"
-
-
 def act_ml_place(ctx: Context) -> None:
     """ML (row h): move to the left of the answering member."""
     _place(ctx, -1.0)
-
-
-KERNEL_FORMS["ML:place"] = "place(G, X, MP, a, m, -1.0)"
 
 
 # --- distances and counters carried by the message (Table 3.1) ---------------------------
@@ -192,15 +149,9 @@ def act_a_inc(ctx: Context) -> None:
     ctx.out.a += 1.0
 
 
-KERNEL_FORMS["A++"] = "P[OUT, PA] += 1.0"
-
-
 def act_c_inc(ctx: Context) -> None:
     """C++: increase the counter by one."""
     ctx.out.c += 1
-
-
-KERNEL_FORMS["C++"] = "P[OUT, PC] += 1.0"
 
 
 def act_a_if_even(ctx: Context) -> None:
@@ -209,16 +160,10 @@ def act_a_if_even(ctx: Context) -> None:
         ctx.out.a += 1.0
 
 
-KERNEL_FORMS["A+even"] = "if int(P[OUT, PC]) % 2 == 0:\n    P[OUT, PA] += 1.0"
-
-
 def act_b_if_odd(ctx: Context) -> None:
     """B+: increase B by d when the (grown) counter is odd."""
     if ctx.out.c % 2 != 0:
         ctx.out.b += 1.0
-
-
-KERNEL_FORMS["B+odd"] = "if int(P[OUT, PC]) % 2 != 0:\n    P[OUT, PB] += 1.0"
 
 
 def act_b_from_index(ctx: Context) -> None:
@@ -232,30 +177,14 @@ def act_b_from_index(ctx: Context) -> None:
         out.b = float(out.i_right)
 
 
-KERNEL_FORMS["B:=i"] = (
-    "if G[a, A] == ALIGNMENT_LEFT:\n"
-    "    P[OUT, PIL] += 1.0\n"
-    "    P[OUT, PB] = P[OUT, PIL]\n"
-    "else:\n"
-    "    P[OUT, PIR] += 1.0\n"
-    "    P[OUT, PB] = P[OUT, PIR]"
-)
-
-
 def act_a_from_counter(ctx: Context) -> None:
     """A := C, the wait that brings a line member to column position C."""
     ctx.out.a = float(ctx.out.c)
 
 
-KERNEL_FORMS["A:=C"] = "P[OUT, PA] = P[OUT, PC]"
-
-
 def act_a_from_counter_minus_b(ctx: Context) -> None:
     """A := C - B, the wait that brings a wedge member to column position C."""
     ctx.out.a = float(ctx.out.c) - ctx.out.b
-
-
-KERNEL_FORMS["A:=C-B"] = "P[OUT, PA] = P[OUT, PC] - P[OUT, PB]"
 
 
 # --- addresses (Table 3.1) ----------------------------------------------------------------
@@ -264,15 +193,9 @@ def act_lnsa(ctx: Context) -> None:
     ctx.agent.left_n = ctx.msg.sender
 
 
-KERNEL_FORMS["LNSA"] = "G[a, LN] = snd"
-
-
 def act_rnsa(ctx: Context) -> None:
     """RNSA: store the sender's address as right neighbour."""
     ctx.agent.right_n = ctx.msg.sender
-
-
-KERNEL_FORMS["RNSA"] = "G[a, RT] = snd"
 
 
 def act_lnln(ctx: Context) -> None:
@@ -280,24 +203,15 @@ def act_lnln(ctx: Context) -> None:
     ctx.agent.left_n = ctx.msg.payload.ln
 
 
-KERNEL_FORMS["LNLN"] = "G[a, LN] = int(MP[m, PLN])"
-
-
 def act_rnrn(ctx: Context) -> None:
     """RNRN: store the received right-neighbour address as right neighbour."""
     ctx.agent.right_n = ctx.msg.payload.rn
-
-
-KERNEL_FORMS["RNRN"] = "G[a, RT] = int(MP[m, PRN])"
 
 
 # --- negotiation (added concurrency control, docs/protocol.md) ---------------------------
 def act_broadcast(ctx: Context) -> None:
     """B: the discovery signal; here addressed to the member that was met."""
     ctx.targets["met"] = ctx.msg.sender
-
-
-KERNEL_FORMS["B"] = "t_met = snd"
 
 
 def act_answer_info(ctx: Context) -> None:
@@ -309,22 +223,9 @@ def act_answer_info(ctx: Context) -> None:
     out.epoch = agent.epoch
 
 
-KERNEL_FORMS["ANSWER_INFO"] = (
-    "P[OUT, PHASOFF] = 1.0\n"
-    "P[OUT, POX] = X[a, 0]\n"
-    "P[OUT, POY] = X[a, 1]\n"
-    "P[OUT, PFORM] = G[a, F]\n"
-    "P[OUT, PLN] = G[a, LN]\n"
-    "P[OUT, PRN] = G[a, RT]"
-)
-
-
 def act_commit_sender(ctx: Context) -> None:
     """Commit the link: the requester becomes the neighbour on the join side."""
     ctx.agent.set_neighbour(ctx.agent.join_side, ctx.msg.sender)
-
-
-KERNEL_FORMS["COMMIT:sender"] = "set_neighbour(G, a, join_side(G, a), snd)"
 
 
 def act_commit_newcomer(ctx: Context) -> None:
@@ -336,18 +237,10 @@ def act_commit_newcomer(ctx: Context) -> None:
     ctx.targets["newcomer"] = newcomer
 
 
-KERNEL_FORMS["COMMIT:newcomer"] = (
-    "t_newcomer = G[a, BUSY]\nG[a, BUSY] = -1\nset_neighbour(G, a, join_side(G, a), t_newcomer)"
-)
-
-
 def act_busy(ctx: Context) -> None:
     """Start a split: remember the newcomer and tell the outer neighbour who it is."""
     ctx.agent.busy_with = ctx.msg.sender
     ctx.out.address = ctx.msg.sender
-
-
-KERNEL_FORMS["BUSY"] = "G[a, BUSY] = snd\nP[OUT, PADDR] = snd"
 
 
 def act_adopt(ctx: Context) -> None:
@@ -357,35 +250,15 @@ def act_adopt(ctx: Context) -> None:
     agent.set_neighbour(inward, ctx.msg.payload.address)
 
 
-KERNEL_FORMS["ADOPT"] = "set_neighbour(G, a, side_of(G, a, snd), int(MP[m, PADDR]))"
-
-
 def act_joined(ctx: Context) -> None:
     """Record the join in the ledger."""
     ctx.agent.epoch = ctx.msg.payload.epoch
     ctx.ledger.record_join(ctx.agent, ctx.msg)
 
 
-KERNEL_FORMS["JOINED"] = (
-    "if sig == SIGNAL_ANSWER_B:\n"
-    "    role = MET_LEADER\n"
-    "elif sig == SIGNAL_ANSWER_C:\n"
-    "    role = MET_RIGHT\n"
-    "else:\n"
-    "    role = MET_LEFT\n"
-    "side = SIDE_LEFT if sig == SIGNAL_ANSWER_D else SIDE_RIGHT\n"
-    "log_event(LOG, LOGT, C, LOG_JOIN, a, C[NMEMBERS], role, side, now)\n"
-    "C[NMEMBERS] += 1\n"
-    "C[JL + side] += 1"
-)
-
-
 def act_first(ctx: Context) -> None:
     """Mark the newcomer's own waves: their first receiver is the member it met."""
     ctx.out.first = True
-
-
-KERNEL_FORMS["FIRST"] = "P[OUT, PFIRST] = 1.0"
 
 
 def act_defer(ctx: Context) -> None:
@@ -414,33 +287,11 @@ def act_count(ctx: Context) -> None:
         agent.last_counted_join = msg.cause[1]
 
 
-KERNEL_FORMS["COUNT"] = (
-    "if sig == SIGNAL_COUNT:\n"
-    "    side = int(MP[m, PSIDE])\n"
-    "else:\n"
-    "    side = SIDE_RIGHT if sig == SIGNAL_L_FORWARD else SIDE_LEFT\n"
-    "    P[OUT, PCOUNTED] = 1.0\n"
-    "if G[a, F] == FORMATION_COLUMN:\n"
-    "    set_counts(G, a, 0 if G[a, B] == BALANCE_SEMI_BALANCED else 1)\n"
-    "else:\n"
-    "    set_counts(G, a, G[a, LC] - G[a, RC] + (1 if side == SIDE_LEFT else -1))\n"
-    "if ck == CAUSE_JOIN:\n"
-    "    G[a, LCJ] = cn"
-)
-
-
 def act_jumped(ctx: Context) -> None:
     """Name the side of the uncounted join for the COUNT sent inwards."""
     side = RIGHT if ctx.msg.signal is Signal.L_FORWARD else LEFT
     ctx.payload_for["inward"] = Payload(side=side, epoch=ctx.out.epoch)
     ctx.out.counted = True
-
-
-KERNEL_FORMS["JUMPED"] = (
-    "fresh(P, PFS, PDEF, o_inward)\n"
-    "P[o_inward, PSIDE] = SIDE_RIGHT if sig == SIGNAL_L_FORWARD else SIDE_LEFT\n"
-    "P[OUT, PCOUNTED] = 1.0"
-)
 
 
 def act_handover(ctx: Context) -> None:
@@ -452,31 +303,12 @@ def act_handover(ctx: Context) -> None:
     set_counts(agent, 0)
 
 
-KERNEL_FORMS["HANDOVER"] = (
-    "diff = G[a, LC] - G[a, RC]\n"
-    "P[OUT, :] = PDEF\n"
-    "P[OUT, PIMB] = diff - 2 if diff > 0 else diff + 2\n"
-    "log_event(LOG, LOGT, C, LOG_BALANCE, G[a, LCJ], 0, 0, 0, now)\n"
-    "G[a, LCJ] = -1\n"
-    "C[BAL] += 1\n"
-    "C[REASSIGN] += 1\n"
-    "ck = CAUSE_BALANCE\n"
-    "cn = C[BAL] - 1\n"
-    "set_counts(G, a, 0)"
-)
-
-
 def act_take_lead(ctx: Context) -> None:
     """Become the leader with the counts handed over (u, w)."""
     agent = ctx.agent
     set_counts(agent, ctx.msg.payload.imbalance)
     ctx.ledger.note_new_leader(agent)
     ctx.payload_for["both"] = Payload()
-
-
-KERNEL_FORMS["TAKE_LEAD"] = (
-    "set_counts(G, a, int(MP[m, PIMB]))\nC[LEADER] = a\nfresh(P, PFS, PDEF, o_both)"
-)
 
 
 # --- switching ----------------------------------------------------------------------------
@@ -486,29 +318,13 @@ def act_start_hold(ctx: Context) -> None:
     agent.switch_target = agent.orders.popleft()
     agent.switching = True
     agent.held = True
-    agent.awaiting = Counter(
-        {side: 1 for side in (LEFT, RIGHT) if agent.neighbour(side) is not None}
-    )
+    agent.awaiting = Counter()
+    for side in (LEFT, RIGHT):
+        if agent.neighbour(side) is not None:
+            agent.awaiting[side] = 1
     ctx.cause = ctx.ledger.record_switch_order(agent)
     agent.switch_cause = ctx.cause
     ctx.out = Payload()
-
-
-KERNEL_FORMS["START_HOLD"] = (
-    "G[a, TARGET] = ORDQ[C[ORDH]]\n"
-    "C[ORDH] += 1\n"
-    "G[a, NORD] -= 1\n"
-    "G[a, SWITCHING] = 1\n"
-    "G[a, HELD] = 1\n"
-    "G[a, AWL] = 1 if G[a, LN] >= 0 else 0\n"
-    "G[a, AWR] = 1 if G[a, RT] >= 0 else 0\n"
-    "C[SWITCH_ORDERS] += 1\n"
-    "ck = CAUSE_SWITCH\n"
-    "cn = C[SWITCH_ORDERS] - 1\n"
-    "G[a, SCK] = cn\n"
-    "for f in range(NP):\n"
-    "    P[OUT, f] = PDEF[f]"
-)
 
 
 def act_cross(ctx: Context) -> None:
@@ -523,23 +339,9 @@ def act_cross(ctx: Context) -> None:
             ctx.payload_for["rehold"] = Payload()
 
 
-KERNEL_FORMS["CROSS"] = (
-    "if G[a, SWITCHING] != 0:\n"
-    "    side = SIDE_LEFT if sig == SIGNAL_L_FORWARD else SIDE_RIGHT\n"
-    "    nb = neighbour(G, a, side)\n"
-    "    if nb >= 0:\n"
-    "        G[a, AWL + side] += 1\n"
-    "        t_rehold = nb\n"
-    "        fresh(P, PFS, PDEF, o_rehold)"
-)
-
-
 def act_switch_cause(ctx: Context) -> None:
     """The switch wave is accounted to the order that started it."""
     ctx.cause = ctx.agent.switch_cause
-
-
-KERNEL_FORMS["SWITCH_CAUSE"] = "ck = CAUSE_SWITCH\ncn = G[a, SCK]"
 
 
 def act_hold(ctx: Context) -> None:
@@ -547,30 +349,18 @@ def act_hold(ctx: Context) -> None:
     ctx.agent.held = True
 
 
-KERNEL_FORMS["HOLD"] = "G[a, HELD] = 1"
-
-
 def act_release(ctx: Context) -> None:
     """The switch has passed: answer joins again."""
     ctx.agent.held = False
 
 
-KERNEL_FORMS["RELEASE"] = "G[a, HELD] = 0"
-
-
 def act_held_side(ctx: Context) -> None:
     """One side has answered that it is held."""
     side = ctx.agent.side_of(ctx.msg.sender)
-    ctx.agent.awaiting[side] -= 1
-    if ctx.agent.awaiting[side] <= 0:
-        del ctx.agent.awaiting[side]
-
-
-KERNEL_FORMS["HELD_SIDE"] = (
-    "side = side_of(G, a, snd)\n"
-    "if side != NOSIDE:\n"
-    "    G[a, AWL + side] = max(G[a, AWL + side] - 1, 0)"
-)
+    if side is not None:
+        ctx.agent.awaiting[side] -= 1
+        if ctx.agent.awaiting[side] <= 0:
+            del ctx.agent.awaiting[side]
 
 
 def act_end_switch(ctx: Context) -> None:
@@ -581,15 +371,6 @@ def act_end_switch(ctx: Context) -> None:
     if agent.switch_target is Formation.COLUMN:
         set_counts(agent, (agent.left_count - agent.right_count) % 2)
     ctx.ledger.record_switch_start(agent)
-
-
-KERNEL_FORMS["END_SWITCH"] = (
-    "G[a, SWITCHING] = 0\n"
-    "G[a, HELD] = 0\n"
-    "if G[a, TARGET] == FORMATION_COLUMN:\n"
-    "    set_counts(G, a, (G[a, LC] - G[a, RC]) % 2)\n"
-    "C[SWITCHES] += 1"
-)
 
 
 def act_zip_leader(ctx: Context) -> None:
@@ -606,22 +387,6 @@ def act_zip_leader(ctx: Context) -> None:
     agent.right_n = ctx.targets["next"]
 
 
-KERNEL_FORMS["ZIP:leader"] = (
-    "first_left = G[a, LN]\n"
-    "first_right = G[a, RT]\n"
-    "for f in range(NP):\n"
-    "    P[OUT, f] = PDEF[f]\n"
-    "P[OUT, PC] = 1.0\n"
-    "if first_left >= 0:\n"
-    "    t_next = first_left\n"
-    "    P[OUT, PADDR] = first_right\n"
-    "else:\n"
-    "    t_next = first_right\n"
-    "G[a, LN] = -1\n"
-    "G[a, RT] = t_next"
-)
-
-
 def act_zip(ctx: Context) -> None:
     """Entering a column: link behind the sender, ahead of the next member in the zigzag."""
     agent, out = ctx.agent, ctx.out
@@ -635,19 +400,6 @@ def act_zip(ctx: Context) -> None:
     ctx.targets["next"] = back
 
 
-KERNEL_FORMS["ZIP"] = (
-    "own_next = neighbour(G, a, outward_side(G, a))\n"
-    "succ = int(MP[m, PADDR])\n"
-    "back = succ if succ >= 0 else own_next\n"
-    "G[a, LN] = snd\n"
-    "G[a, RT] = back\n"
-    "G[a, A] = ALIGNMENT_RIGHT\n"
-    "G[a, RN] = NEIGHBOURROLE_LEADER if MP[m, PC] == 1.0 else NEIGHBOURROLE_FOLLOWER\n"
-    "P[OUT, PADDR] = own_next if succ >= 0 else -1\n"
-    "t_next = back"
-)
-
-
 def act_unzip_leader(ctx: Context) -> None:
     """Leaving a column: the first member goes left; the right neighbour comes by LINK."""
     agent = ctx.agent
@@ -659,17 +411,6 @@ def act_unzip_leader(ctx: Context) -> None:
     agent.pending_side = RIGHT if first is not None else None
     agent.link_from = first
     set_counts(agent, 1 if agent.B is Balance.SEMI_BALANCED else 0)
-
-
-KERNEL_FORMS["UNZIP:leader"] = (
-    "first = G[a, RT]\n"
-    "t_next = first\n"
-    "P[OUT, PADDR] = a\n"
-    "G[a, LN] = first\n"
-    "G[a, RT] = -1\n"
-    "G[a, PEND] = SIDE_RIGHT if first >= 0 else NOSIDE\n"
-    "set_counts(G, a, 1 if G[a, B] == BALANCE_SEMI_BALANCED else 0)"
-)
 
 
 def act_unzip(ctx: Context) -> None:
@@ -696,34 +437,12 @@ def act_unzip(ctx: Context) -> None:
     ctx.payload_for["tail"] = Payload(address=None)
 
 
-KERNEL_FORMS["UNZIP"] = (
-    "old_next = G[a, RT]\n"
-    "inward = int(MP[m, PADDR])\n"
-    "hop = int(MP[m, PC])\n"
-    "G[a, A] = ALIGNMENT_LEFT if hop % 2 else ALIGNMENT_RIGHT\n"
-    "G[a, RN] = NEIGHBOURROLE_LEADER if hop <= 2 else NEIGHBOURROLE_FOLLOWER\n"
-    "set_neighbour(G, a, inward_side(G, a), inward)\n"
-    "set_neighbour(G, a, outward_side(G, a), -1)\n"
-    "G[a, PEND] = outward_side(G, a) if old_next >= 0 else NOSIDE\n"
-    "t_next = old_next\n"
-    "P[OUT, PADDR] = snd\n"
-    "t_two_ahead = inward if hop >= 2 else -1\n"
-    "fresh(P, PFS, PDEF, o_two_ahead)\n"
-    "P[o_two_ahead, PADDR] = a\n"
-    "t_tail = snd if old_next < 0 else -1\n"
-    "fresh(P, PFS, PDEF, o_tail)"
-)
-
-
 def act_link(ctx: Context) -> None:
     """Store the new outer neighbour's address sent back by the member behind."""
     agent = ctx.agent
     agent.set_neighbour(agent.pending_side, ctx.msg.payload.address)
     agent.pending_side = None
     agent.link_from = None
-
-
-KERNEL_FORMS["LINK"] = "set_neighbour(G, a, G[a, PEND], int(MP[m, PADDR]))\nG[a, PEND] = NOSIDE"
 
 
 # --- failures, graceful leave and heal (docs/protocol.md section 11) -------------------------
@@ -963,10 +682,6 @@ ACTIONS: dict[str, Callable[[Context], None]] = {
 Predicate = Callable[["FormationAgent", Message], bool]
 
 
-def _target(formation: Formation) -> Predicate:
-    return lambda agent, msg: agent.switch_target is formation
-
-
 PREDICATES: dict[str, Predicate] = {
     "ready": lambda agent, msg: agent.ready,
     "busy": lambda agent, msg: agent.busy_with is not None,
@@ -984,9 +699,9 @@ PREDICATES: dict[str, Predicate] = {
     "sender_is_right": lambda agent, msg: msg.sender is agent.right_n,
     "counted": lambda agent, msg: msg.payload.counted,
     "first": lambda agent, msg: msg.payload.first,
-    "target_wedge": _target(Formation.WEDGE),
-    "target_line": _target(Formation.LINE),
-    "target_column": _target(Formation.COLUMN),
+    "target_wedge": lambda agent, msg: agent.switch_target is Formation.WEDGE,
+    "target_line": lambda agent, msg: agent.switch_target is Formation.LINE,
+    "target_column": lambda agent, msg: agent.switch_target is Formation.COLUMN,
     "gone_is_neighbour": lambda agent, msg: agent.side_of(msg.sender) is not None,
     "gone_outward": lambda agent, msg: agent.side_of(msg.sender) == agent.outward_side,
     "gone_inward": lambda agent, msg: agent.side_of(msg.sender) == agent.inward_side,
@@ -1019,30 +734,4 @@ PREDICATES: dict[str, Predicate] = {
         and agent.neighbour(agent.inward_side) is not None
         and agent.neighbour(agent.inward_side).unique_id not in agent.lost_to
     ),
-}
-
-#: The compiled engine's form of each guard predicate: one expression (see KERNEL_FORMS).
-KERNEL_PREDICATES: dict[str, str] = {
-    "ready": "(G[a, SF] == STATUS_IN_FORMATION and G[a, BUSY] < 0 and G[a, PEND] < 0)",
-    "busy": "G[a, BUSY] >= 0",
-    "pending": "G[a, PEND] >= 0",
-    "held": "G[a, HELD] != 0",
-    "switching": "G[a, SWITCHING] != 0",
-    "awaiting": "(G[a, AWL] > 0 or G[a, AWR] > 0)",
-    "has_order": "G[a, NORD] > 0",
-    "has_join_nb": "neighbour(G, a, join_side(G, a)) >= 0",
-    "has_outward": "neighbour(G, a, outward_side(G, a)) >= 0",
-    "from_join_nb": "(snd >= 0 and snd == neighbour(G, a, join_side(G, a)))",
-    "sender_is_left": "snd == G[a, LN]",
-    "sender_is_right": "snd == G[a, RT]",
-    "counted": "MP[m, PCOUNTED] != 0.0",
-    "first": "MP[m, PFIRST] != 0.0",
-    "target_wedge": "G[a, TARGET] == FORMATION_WEDGE",
-    "target_line": "G[a, TARGET] == FORMATION_LINE",
-    "target_column": "G[a, TARGET] == FORMATION_COLUMN",
-    "gone_is_neighbour": "side_of(G, a, snd) != NOSIDE",
-    "gone_outward": "side_of(G, a, snd) == outward_side(G, a)",
-    "gone_inward": "side_of(G, a, snd) == inward_side(G, a)",
-    "gone_had_right": "MP[m, PRN] >= 0.0",
-    "from_leader": "MP[m, PC] == 0.0",
 }

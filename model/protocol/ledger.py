@@ -15,6 +15,19 @@ if TYPE_CHECKING:
     from model.protocol.agents import FormationAgent
     from model.protocol.messages import Message
 
+#: What the data collector reports at each step, in this order (then ``time_to_rest``): the
+#: model's reporters, and the compiled engine's data rows, which its kernel writes from the
+#: counters that keep the same values (``model.engine.compiled.layout.COUNTER_OF``).
+REPORTED = (
+    "members", "messages_total", "balance_maneuvers", "leader_reassignments", "switches",
+    "joins_left", "joins_right",
+)  # fmt: skip
+#: The ledger's tallies, in this order: both engines keep them (the compiled one in counters).
+TALLIES = (
+    "balance_maneuvers", "leader_reassignments", "switches", "joins_left", "joins_right",
+    "switch_orders",
+)  # fmt: skip
+
 MET_ROLE = {
     Signal.ANSWER_B: "leader",
     Signal.ANSWER_C: "right_follower",
@@ -82,11 +95,24 @@ class Ledger:
         for listener in self.on_dissolve:
             listener(agent, member)
 
-    def record_balance(self, leader: FormationAgent) -> tuple[str, int]:
-        """The leader starts a balance maneuver and hands its role on; the maneuver's cause."""
-        record = self.joins.get(leader.last_counted_join)
+    def tallies(self) -> tuple[int, ...]:
+        """The tallies, in the order of ``TALLIES``."""
+        return tuple(getattr(self, name) for name in TALLIES)
+
+    def set_tallies(self, values: tuple[int, ...]) -> None:
+        """Set the tallies (the compiled engine's counters after a kernel call)."""
+        for name, value in zip(TALLIES, values, strict=True):
+            setattr(self, name, value)
+
+    def mark_balanced(self, join_index: int) -> None:
+        """The join the leader counted last started a balance (its record says so)."""
+        record = self.joins.get(join_index)
         if record is not None:
             record["balanced"] = True
+
+    def record_balance(self, leader: FormationAgent) -> tuple[str, int]:
+        """The leader starts a balance maneuver and hands its role on; the maneuver's cause."""
+        self.mark_balanced(leader.last_counted_join)
         leader.last_counted_join = -1
         self.balance_maneuvers += 1
         self.leader_reassignments += 1

@@ -19,27 +19,26 @@ destination (``fresh`` starts it), ``t_<dest>`` a target an action names, ``C`` 
 from __future__ import annotations
 
 import hashlib
-import inspect
 import re
 import textwrap
+from pathlib import Path
 
-from model.engine.compiled import helpers
-from model.engine.compiled.layout import CONSTANTS, code_of
-from model.protocol.actions import ACTIONS, KERNEL_FORMS, KERNEL_PREDICATES
+from model.engine.compiled.layout import CONSTANTS, COUNTER_OF, code_of
+from model.engine.compiled.translate import (
+    Untranslatable,
+    action_form,
+    predicate_form,
+    receiver_form,
+)
 from model.protocol.compiled import RECEIVERS
+from model.protocol.ledger import REPORTED
 from model.protocol.rules import TABLE, Rule, rows_for
 from model.protocol.state import Signal
 
+HELPERS = Path(__file__).with_name("helpers.py")
+
 #: Receivers of the named destinations (model.protocol.compiled.RECEIVERS), in kernel form.
-KERNEL_RECEIVERS: dict[str, str] = {
-    "left": "G[a, LN]",
-    "right": "G[a, RT]",
-    "sender": "snd",
-    "inward": "neighbour(G, a, inward_side(G, a))",
-    "outward": "neighbour(G, a, outward_side(G, a))",
-    "join_side": "neighbour(G, a, join_side(G, a))",
-}
-assert set(KERNEL_RECEIVERS) == set(RECEIVERS), "a receiver without its kernel form"
+KERNEL_RECEIVERS: dict[str, str] = {name: receiver_form(e) for name, e in RECEIVERS.items()}
 
 
 def _enum_name(value: object) -> str:
@@ -49,24 +48,40 @@ def _enum_name(value: object) -> str:
     return name
 
 
-#: The payload's fields as the kernel's columns (model.protocol.messages.Payload).
-PAYLOAD_COLUMNS = {"a": "PA", "b": "PB", "c": "PC", "i_left": "PIL", "i_right": "PIR"}
-
-
 def kernel_form(action: str) -> str | None:
-    """The action's kernel form: written next to it, or made from a setter's values."""
-    if action in KERNEL_FORMS:
-        return KERNEL_FORMS[action]
-    values = getattr(ACTIONS.get(action), "values", None)
-    if values is None or not set(values) <= set(PAYLOAD_COLUMNS):
+    """The action's kernel form, translated from its Python (None if it cannot be)."""
+    try:
+        return action_form(action)
+    except Untranslatable:
         return None
-    return "\n".join(f"P[OUT, {PAYLOAD_COLUMNS[k]}] = {float(v)!r}" for k, v in values.items())
+
+
+def untranslatable(rule: Rule) -> list[str]:
+    """Why the row's actions and predicates have no kernel form (empty: the kernel covers it)."""
+    reasons = []
+    for action in rule.actions:
+        if action == "DEFER":
+            continue
+        try:
+            action_form(action)
+        except Untranslatable as err:
+            reasons.append(str(err))
+    for cond in rule.conds:
+        try:
+            predicate_form(cond.lstrip("!"))
+        except Untranslatable as err:
+            reasons.append(str(err))
+    return reasons
 
 
 def missing_forms(rule: Rule) -> list[str]:
     """The row's actions and predicates that have no kernel form (empty: the kernel covers it)."""
     missing = [a for a in rule.actions if a != "DEFER" and kernel_form(a) is None]
-    missing += [c for c in rule.conds if c.lstrip("!") not in KERNEL_PREDICATES]
+    for cond in rule.conds:
+        try:
+            predicate_form(cond.lstrip("!"))
+        except Untranslatable:
+            missing.append(cond)
     return missing
 
 
@@ -85,10 +100,11 @@ def guard_expression(rule: Rule) -> str:
         else:
             terms.append(f"G[a, {name}] == {_enum_name(wanted)}")
     for cond in rule.conds:
-        form = KERNEL_PREDICATES.get(cond.lstrip("!"))
-        if form is None:  # (no kernel form: the row is taken on its state alone, and refuses)
+        try:
+            form = predicate_form(cond.lstrip("!"))
+        except Untranslatable:  # (no kernel form: the row is taken on its state alone, and refuses)
             continue
-        terms.append(f"not ({form})" if cond.startswith("!") else form)
+        terms.append(f"not {form}" if cond.startswith("!") else form)
     return " and ".join(terms) or "True"
 
 
@@ -124,10 +140,10 @@ def row_body(index: int, rule: Rule) -> str:
         ]
         return "\n".join(lines)
     assert "DEFER" not in rule.actions, f"row {rule.label}: DEFER with other actions"
-    missing = missing_forms(rule)
+    missing = untranslatable(rule)
     if missing:
+        lines += [f"# no kernel form: {reason}" for reason in missing]
         lines += [
-            f"# no kernel form for {', '.join(missing)}",
             "status = ERR_UNSUPPORTED",
             "C[ERR_AGENT] = a",
             f"C[ERR_SIGNAL] = {index}",
@@ -141,7 +157,7 @@ def row_body(index: int, rule: Rule) -> str:
         lines.append(f"t_{target} = -1")
     for action in rule.actions:
         lines.append(f"# {action}")
-        lines += kernel_form(action).split("\n")  # type: ignore[union-attr]
+        lines += action_form(action).split("\n")
     for name, value in rule.updates.items():
         lines.append(f"G[a, {name}] = {_enum_name(value)}")
     for k, (signal, dest) in enumerate(rule.outputs):
@@ -222,7 +238,7 @@ def row_kernel_source(label: str) -> str:
 
 def helpers_source() -> str:
     """The helper functions' text, as the generated module embeds it."""
-    text = inspect.getsource(helpers)
+    text = HELPERS.read_text()  # (read, not imported: numba loads with the first compiled run)
     return text.split("# --- kernel helpers ---", 1)[1]
 
 
@@ -393,13 +409,7 @@ def kernel(mode, inject, stop, head_time, head_after, running, G, X, MP, FREE, H
                             or C[SWITCHES] != C[OBS_SWITCHES] or running != C[OBS_RUNNING]):
                         k = C[NROWS]
                         ROWT[k] = tick
-                        ROWS[k, 0] = C[NMEMBERS]
-                        ROWS[k, 1] = C[TOTAL]
-                        ROWS[k, 2] = C[BAL]
-                        ROWS[k, 3] = C[REASSIGN]
-                        ROWS[k, 4] = C[SWITCHES]
-                        ROWS[k, 5] = C[JL]
-                        ROWS[k, 6] = C[JR]
+{row_writes}
                         C[NROWS] = k + 1
                         C[OBS_MEMBERS] = C[NMEMBERS]
                         C[OBS_BAL] = C[BAL]
@@ -701,6 +711,11 @@ DRAW_MARGIN = 256
 LOG_MARGIN = 256
 
 
+def row_writes() -> str:
+    """The data row the kernel writes: each reported value from the counter that keeps it."""
+    return "\n".join(f"ROWS[k, {i}] = C[{COUNTER_OF[name]}]" for i, name in enumerate(REPORTED))
+
+
 def kernel_module_source() -> str:
     """The whole generated module: constants, helpers, the kernel with the table inside."""
     from model.protocol.controller import MAX_INTERNAL_FIRINGS
@@ -717,6 +732,7 @@ def kernel_module_source() -> str:
         log_margin=LOG_MARGIN,
         not_counted=not_counted,
         helpers=helpers_source(),
+        row_writes=textwrap.indent(row_writes(), " " * 24),
         selector=textwrap.indent(selector_source(), " " * 16),
         dispatch=textwrap.indent(dispatch_source(), " " * 16),
     )

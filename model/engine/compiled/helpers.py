@@ -15,30 +15,43 @@ from numba.extending import intrinsic
 from model.engine.compiled.layout import (
     ALIGNMENT_LEFT,
     ALIGNMENT_RIGHT,
+    BAL,
     BALANCE_BALANCED,
     BALANCE_LEFT_UNBALANCED,
     BALANCE_RIGHT_UNBALANCED,
     BALANCE_SEMI_BALANCED,
-    FORMATION_COLUMN,
     HASOFF,
+    JL,
     LC,
+    LCJ,
+    LEADER,
     LN,
+    LOG_BALANCE,
+    LOG_JOIN,
+    MET_LEADER,
+    MET_LEFT,
+    MET_RIGHT,
     NLOG,
+    NMEMBERS,
+    NORD,
     NOSIDE,
-    PFORM,
-    POX,
-    POY,
+    ORDH,
     RC,
+    REASSIGN,
     ROLE_FOLLOWER,
     ROLE_LEADER,
     RT,
     SF,
     SIDE_LEFT,
     SIDE_RIGHT,
+    SIGNAL_ANSWER_B,
+    SIGNAL_ANSWER_C,
+    SIGNAL_ANSWER_D,
     STATUS_IN_FORMATION,
+    SWITCH_ORDERS,
+    SWITCHES,
     A,
     B,
-    F,
     R,
 )
 
@@ -152,17 +165,10 @@ def move_by(X, a, dx, dy):
 
 
 @njit(inline="never")
-def place(G, X, MP, a, m, dx):
-    """Take the place beside the answering member, or behind it in a column."""
-    G[a, F] = int(MP[m, PFORM])
-    ox = MP[m, POX]
-    oy = MP[m, POY]
-    if G[a, F] == FORMATION_COLUMN:
-        X[a, 0] = ox
-        X[a, 1] = oy - 1.0
-    else:
-        X[a, 0] = ox + dx
-        X[a, 1] = oy
+def place_at(G, X, a, x, y):
+    """Take a slot (FormationAgent.place; no timed moves in this engine)."""
+    X[a, 0] = x
+    X[a, 1] = y
     G[a, HASOFF] = 1
 
 
@@ -184,3 +190,64 @@ def log_event(LOG, LOGT, C, kind, x, size, role, side, now):
     LOG[k, 4] = side
     LOGT[k] = now
     C[NLOG] = k + 1
+
+
+@njit(inline="never")
+def pop_order(G, C, ORDQ, a):
+    """The agent's next switch order (``agent.orders.popleft()``)."""
+    target = ORDQ[C[ORDH]]
+    C[ORDH] += 1
+    G[a, NORD] -= 1
+    return target
+
+
+# --- the ledger's books (model.protocol.ledger.Ledger), as the kernel keeps them ---
+@njit(inline="never")
+def record_join(LOG, LOGT, C, a, sig, now):
+    """Ledger.record_join: a newcomer has taken its place (logged for the ledger)."""
+    if sig == SIGNAL_ANSWER_B:
+        role = MET_LEADER
+    elif sig == SIGNAL_ANSWER_C:
+        role = MET_RIGHT
+    else:
+        role = MET_LEFT
+    side = SIDE_LEFT if sig == SIGNAL_ANSWER_D else SIDE_RIGHT
+    log_event(LOG, LOGT, C, LOG_JOIN, a, C[NMEMBERS], role, side, now)
+    C[NMEMBERS] += 1
+    C[JL + side] += 1
+
+
+@njit(inline="never")
+def record_balance(G, LOG, LOGT, C, a, now):
+    """Ledger.record_balance: a balance starts; the number of its cause."""
+    log_event(LOG, LOGT, C, LOG_BALANCE, G[a, LCJ], 0, 0, 0, now)
+    G[a, LCJ] = -1
+    C[BAL] += 1
+    C[REASSIGN] += 1
+    return C[BAL] - 1
+
+
+@njit(inline="never")
+def note_new_leader(C, a):
+    """Ledger.note_new_leader."""
+    C[LEADER] = a
+
+
+@njit(inline="never")
+def note_takeover(C, a):
+    """Ledger.note_takeover."""
+    C[LEADER] = a
+    C[REASSIGN] += 1
+
+
+@njit(inline="never")
+def record_switch_order(C):
+    """Ledger.record_switch_order: the number of the switch's cause."""
+    C[SWITCH_ORDERS] += 1
+    return C[SWITCH_ORDERS] - 1
+
+
+@njit(inline="never")
+def record_switch_start(C):
+    """Ledger.record_switch_start."""
+    C[SWITCHES] += 1

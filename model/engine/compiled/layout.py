@@ -45,16 +45,17 @@ AGENT_FIELDS = (
     "LN", "RT",  # LeftN, RightN
     "BUSY", "HELD", "PEND",  # busy_with, held, pending_side
     "DQH", "DQT", "DQN",  # deferred mail: head, tail, count (linked through MNEXT)
-    "HASOFF", "SWITCHING",
+    "CENSUS", "SWITCHING",  # a new leader's census under way (0: none; ``ready`` reads it)
     "LC", "RC", "LCJ",  # the leader's join counters, its last counted join
     "AWL", "AWR", "NORD", "TARGET",  # awaiting per side, orders, switch target
     "SCK",  # the switch order's cause number
+    "HASOFF", "EPOCH", "LINKFROM",  # placed; the last census seen; where a Link comes from
 )  # fmt: skip
 AGENT_ROW = 32
 #: Payload fields, the first columns of MP (model.protocol.messages.Payload), then the header.
 PAYLOAD_FIELDS = (
     "PA", "PB", "PC", "PIL", "PIR", "PCOUNTED", "PSIDE", "PLN", "PRN", "PADDR",
-    "PHASOFF", "POX", "POY", "PIMB", "PFORM", "PFIRST",
+    "PHASOFF", "POX", "POY", "PIMB", "PFORM", "PFIRST", "PEPOCH",
 )  # fmt: skip
 HEADER_FIELDS = ("MSIG", "MSND", "MRCV", "MCK", "MCN", "MNEXT", "MSENT")
 #: Counters kept across kernel calls (C, int64).
@@ -65,6 +66,12 @@ COUNTERS = (
     "OBS_MEMBERS", "OBS_BAL", "OBS_SWITCHES", "OBS_RUNNING", "QH",
     "ORDH", "ORDT", "SWITCH_ORDERS", "NDRAWN", "PREFETCH", "PREFETCH_RECEIVER",
 )  # fmt: skip
+#: The counter that keeps each reported value and tally of the ledger (ledger.REPORTED, TALLIES).
+COUNTER_OF = {
+    "members": "NMEMBERS", "messages_total": "TOTAL", "balance_maneuvers": "BAL",
+    "leader_reassignments": "REASSIGN", "switches": "SWITCHES", "joins_left": "JL",
+    "joins_right": "JR", "switch_orders": "SWITCH_ORDERS",
+}  # fmt: skip
 #: Float values kept across calls (T, float64).
 TIMES = ("NOW", "LAST_DELIVERY", "TICK", "LATENCY", "FLOOR")
 

@@ -21,6 +21,7 @@ from model.engine.compiled.generate import DRAW_MARGIN, MARGIN
 from model.engine.compiled.layout import (
     CAUSES,
     CONSTANTS,
+    COUNTER_OF,
     ERR_DRAWS,
     ERR_INTERNAL,
     ERR_NO_ROW,
@@ -37,6 +38,7 @@ from model.engine.compiled.state import C_, T_, KernelState
 from model.engine.mesa_compat import collect_row, time_setter
 from model.engine.network import Network
 from model.protocol.controller import ProtocolError
+from model.protocol.ledger import REPORTED, TALLIES
 from model.protocol.messages import Message, Payload
 from model.protocol.rules import TABLE
 from model.protocol.state import NOT_MESSAGES, Formation, Signal
@@ -48,13 +50,10 @@ SIGNALS = tuple(Signal)
 _NAMES = [str(s) for s in SIGNALS]
 _COUNTED = np.array([s not in NOT_MESSAGES for s in SIGNALS])
 _MP = {name: CONSTANTS[name] for name in CONSTANTS if name.startswith(("P", "M"))}
-#: The ledger's books and the last collected row, as the kernel's counters (in this order).
-_BOOKS = np.array([C_[name] for name in ("NMEMBERS", "BAL", "REASSIGN", "SWITCHES", "JL", "JR",
-                                          "SWITCH_ORDERS")])  # fmt: skip
+#: The ledger's members and tallies, as the kernel's counters (in this order).
+_BOOKS = np.array([C_[COUNTER_OF[name]] for name in ("members", *TALLIES)])
 _OBSERVED = np.array([C_[name] for name in ("OBS_MEMBERS", "OBS_BAL", "OBS_SWITCHES",
                                              "OBS_RUNNING")])  # fmt: skip
-REPORTED = ("members", "messages_total", "balance_maneuvers", "leader_reassignments",
-            "switches", "joins_left", "joins_right")  # fmt: skip
 
 
 class KernelError(RuntimeError):
@@ -144,6 +143,7 @@ class CompiledNetwork(Network):
             ln=agent(int(row[_MP["PLN"]])), rn=agent(int(row[_MP["PRN"]])),
             address=agent(int(row[_MP["PADDR"]])), imbalance=int(row[_MP["PIMB"]]),
             formation=None if form < 0 else tuple(Formation)[form],
+            epoch=int(row[_MP["PEPOCH"]]),
         )  # fmt: skip
         cause = (CAUSES[int(row[_MP["MCK"]])], int(row[_MP["MCN"]]))
         if cause[0] == "internal":
@@ -250,10 +250,7 @@ class CompiledNetwork(Network):
         state.C[C_["NLOG"]] = 0
         state.C[C_["NROWS"]] = 0
         ledger = model.ledger
-        state.C[_BOOKS] = (
-            len(ledger.members), ledger.balance_maneuvers, ledger.leader_reassignments,
-            ledger.switches, ledger.joins_left, ledger.joins_right, ledger.switch_orders,
-        )  # fmt: skip
+        state.C[_BOOKS] = (len(ledger.members), *ledger.tallies())
         observed = model.last_observed
         if observed:
             state.C[_OBSERVED] = observed
@@ -300,14 +297,8 @@ class CompiledNetwork(Network):
                 assert size == len(ledger.members)
                 ledger.record_place(state.agents[x], SIDE_NAMES[side], MET_ROLES[role], at=at)
             else:
-                record = ledger.joins.get(x)
-                if record is not None:
-                    record["balanced"] = True
-        _, balances, reassignments, switches, _, _, orders = C[_BOOKS].tolist()
-        ledger.balance_maneuvers = balances
-        ledger.switch_orders = orders
-        ledger.switches = switches
-        ledger.leader_reassignments = reassignments
+                ledger.mark_balanced(x)
+        ledger.set_tallies(tuple(C[_BOOKS[1:]].tolist()))
         leader = int(C[C_["LEADER"]])
         if leader >= 0:
             ledger.leader = state.agents[leader]

@@ -12,8 +12,6 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numba import types
-from numba.typed import Dict
 
 from model.engine.compiled.generate import LOG_MARGIN, MARGIN
 from model.engine.compiled.layout import (
@@ -27,6 +25,7 @@ from model.engine.compiled.layout import (
     TIMES,
 )
 from model.protocol.agents import FormationAgent
+from model.protocol.ledger import REPORTED
 from model.protocol.rules import TABLE
 from model.protocol.state import Alignment, Balance, Formation, NeighbourRole, Role, Signal, Status
 
@@ -39,7 +38,7 @@ NG, NMF, NP = CONSTANTS["NG"], CONSTANTS["NMF"], CONSTANTS["NP"]
 #: n = 10,000 ran 1.1 to 3 times faster with it (docs/engines.md); one-at-a-time joins showed
 #: no difference beyond the machine's own swings.
 PREFETCH_AHEAD = 32
-ROW_WIDTH = 7  # a data-collection row: members, messages, balances, reassignments, switches, jl, jr
+ROW_WIDTH = len(REPORTED)  # a data-collection row: the values the data collector reports
 LOG_WIDTH = CONSTANTS["LOG_WIDTH"]
 G_ = {name: k for k, name in enumerate(AGENT_FIELDS)}
 C_ = {name: k for k, name in enumerate(COUNTERS)}
@@ -109,6 +108,9 @@ class KernelState:
         self.PDEF = payload_defaults()
         self.ORDQ = np.zeros(8, dtype=np.int64)  # switch orders handed to leaders, in order
         self.orders_given = 0
+        from numba import types  # (numba loads with the first compiled run, not with the model)
+        from numba.typed import Dict
+
         self.LINK = Dict.empty(key_type=types.int64, value_type=types.float64)
         self.agents: list[CompiledAgent] = []
         self._room = (0, 0)  # the agents and switch orders there is room for
@@ -221,6 +223,8 @@ class CompiledAgent(FormationAgent):
     last_counted_join = _int_column("LCJ")
     held = _int_column("HELD", bool)
     switching = _int_column("SWITCHING", bool)
+    epoch = _int_column("EPOCH")
+    link_from = _address_column("LINKFROM")
 
     def __init__(self, model: FormationModel, world_pos: np.ndarray) -> None:
         state: KernelState = model.engine.state
@@ -228,7 +232,7 @@ class CompiledAgent(FormationAgent):
         self.kernel_row = state.new_slot(self)
         state.G[self.kernel_row, G_["DQH"] : G_["DQN"] + 1] = (-1, -1, 0)
         state.G[self.kernel_row, G_["HASOFF"]] = 0
-        for name in ("AWL", "AWR", "NORD"):
+        for name in ("AWL", "AWR", "NORD", "CENSUS", "EPOCH"):
             state.G[self.kernel_row, G_[name]] = 0
         super().__init__(model, world_pos)
 
@@ -256,6 +260,18 @@ class CompiledAgent(FormationAgent):
     def awaiting(self, value: Counter) -> None:
         self._state.G[self.kernel_row, G_["AWL"]] = value.get("left", 0)
         self._state.G[self.kernel_row, G_["AWR"]] = value.get("right", 0)
+
+    @property
+    def census(self) -> dict[str, int | None]:
+        """A new leader's side counts still due: none in the runs this engine covers."""
+        if self._state.G[self.kernel_row, G_["CENSUS"]]:
+            raise RuntimeError("engine 'compiled': a census under way has no Python view")
+        return {}
+
+    @census.setter
+    def census(self, value: dict) -> None:
+        if value:
+            raise ValueError("engine 'compiled': a census lives in the kernel's arrays")
 
     @property
     def switch_target(self) -> Formation | None:
