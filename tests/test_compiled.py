@@ -263,3 +263,12 @@ def test_a_call_that_collects_more_data_rows_than_it_has_room_for_grows_them():
     )
     assert len(compiled.datacollector.model_vars["members"]) > 24
     assert_same(messages, compiled)
+
+
+def test_an_integer_arrival_interval_runs_on_the_one_compiled_kernel():
+    # (issue 24, defect 5: an int ``arrival_interval`` made ``head_time`` int64, and numba
+    # compiled a second kernel for it)
+    FormationModel(n_agents=4, arrival_interval=1.0, engine="compiled", rng=0).run_to_rest()
+    model = FormationModel(n_agents=6, arrival_interval=3, engine="compiled", rng=0)
+    model.run_to_rest()
+    assert len(model.engine.kernel.signatures) == 1

@@ -263,8 +263,9 @@ class CompiledNetwork(Network):
                 state.grow_messages(engine.grow)
             values = draws.before(need)
             state.C[C_["NDRAWN"]] = draws.used
-            status = engine.kernel(
-                mode, inject, stop, head_time, head_after, int(bool(model.running)),
+            status = engine.kernel(  # (one type per argument: one compiled kernel for all runs)
+                int(mode), int(inject), float(stop), float(head_time), bool(head_after),
+                int(bool(model.running)),
                 state.G, state.X, state.MP, state.FREE, state.HD, state.HS, state.HM, state.C,
                 state.T, state.SIGC, state.CJ, state.CB, state.CS, state.RECV, state.FIRED,
                 state.LOG, state.LOGT, state.ROWS, state.ROWT, state.PDEF, state.ORDQ,
