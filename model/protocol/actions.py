@@ -2,6 +2,11 @@
 
 An action reads the received message and the outgoing payload (``ctx.out``, a copy of the
 received one) and changes the agent or the payload. Distances are in units of d.
+
+Each is written once: the compiled engine translates these functions and the predicates'
+lambdas into its kernel (``model/engine/compiled/translate.py``, which names the Python it
+accepts and refuses the rest with the row), so they keep to plain statements over the agent,
+the message, the payload and the ledger.
 """
 
 from __future__ import annotations

@@ -1,13 +1,14 @@
 """The kernel generated from the rule table: one numba function that delivers every message.
 
 ``model.protocol.rules.TABLE`` stays the single source. For each signal its rows, in table
-order, become one chain of guard tests (``when`` on the state columns, ``conds`` through
-``actions.KERNEL_PREDICATES``) that picks the row number; for each row a straight-line body
-runs the kernel forms of its actions (``actions.KERNEL_FORMS``), counts the firing, applies
-its updates and puts its outputs in an outbox, sent in order after the row (a ``self`` output,
-always last, is fired next as a tail call). A row with an action that has no kernel form
-compiles to a refusal that names it (``ERR_UNSUPPORTED``); the engine refuses the keywords that
-lead there before a run starts.
+order, become one chain of guard tests (``when`` on the state columns, ``conds`` through the
+predicates' kernel forms) that picks the row number; for each row a straight-line body runs
+the kernel forms of its actions, counts the firing, applies its updates and puts its outputs in
+an outbox, sent in order after the row (a ``self`` output, always last, is fired next as a tail
+call). The actions' and predicates' kernel forms are translated from their one Python source
+(``translate.py``); a row with an action that cannot be translated compiles to a refusal that
+names the row and the reason (``ERR_UNSUPPORTED``); the engine refuses the keywords that lead
+there before a run starts.
 
 Vocabulary of the kernel forms: ``a`` the agent, ``m`` the received message, ``sig``/``snd``
 its signal and sender, ``ck``/``cn`` the cause being sent under, ``now``; ``G``/``X`` agent
@@ -142,7 +143,8 @@ def row_body(index: int, rule: Rule) -> str:
     assert "DEFER" not in rule.actions, f"row {rule.label}: DEFER with other actions"
     missing = untranslatable(rule)
     if missing:
-        lines += [f"# no kernel form: {reason}" for reason in missing]
+        # (without the source's line numbers: an edit elsewhere in actions.py changes no kernel)
+        lines += [f"# no kernel form: {re.sub(r'line [0-9]+: ', '', why)}" for why in missing]
         lines += [
             "status = ERR_UNSUPPORTED",
             "C[ERR_AGENT] = a",

@@ -1,8 +1,9 @@
 """Small functions the kernel's action forms call, inlined by numba into the one kernel.
 
-Each mirrors a method of ``FormationAgent`` or a function of ``model.protocol.actions`` over
-the arrays of ``layout``. The generated kernel module embeds this file's text after the
-marker below, so a change here changes the generated file and so its numba cache.
+Each mirrors a method of ``FormationAgent``, ``actions.set_counts`` or a book of the ``Ledger``
+over the arrays of ``layout`` (the translated actions call them: ``translate.py``). The
+generated kernel module embeds this file's text after the marker below, so a change here
+changes the generated file and so its numba cache.
 """
 
 from __future__ import annotations

@@ -411,7 +411,9 @@ class Translator:
         column, kind = self.agent_column(attr, where)
         self.emit(f"G[{owner.row}, {column}] = {self.convert(value, kind, where)}", depth)
 
-    def payload_store(self, owner: Ref, attr: str, value: Val | Ref, depth: int, where: str):
+    def payload_store(
+        self, owner: Ref, attr: str, value: Val | Ref, depth: int, where: str
+    ) -> None:
         """``payload.attr = value``."""
         if attr in PAIR_FIELDS:
             x, y, flag = PAIR_FIELDS[attr]
@@ -732,7 +734,7 @@ class Translator:
             raise Untranslatable(f"{where}: a call of {name}")
         return self.inline_function(helper, node, depth, where)
 
-    def method_call(self, node: ast.Call, func: ast.Attribute, depth: int, where: str):
+    def method_call(self, node: ast.Call, func: ast.Attribute, depth: int, where: str) -> Val | Ref:
         """``owner.method(args)``."""
         owner = self.value(func.value)
         name = func.attr
@@ -788,7 +790,7 @@ class Translator:
         del self.scope[comp.target.id]
         return Val("(" + " or ".join(tests) + ")", "bool")
 
-    def inline_function(self, func: ast.FunctionDef, node: ast.Call, depth: int, where: str):
+    def inline_function(self, func: ast.FunctionDef, node: ast.Call, depth: int, where: str) -> Val:
         """A helper of the actions module, its body inlined with its arguments bound."""
         params = [a.arg for a in func.args.args]
         if len(params) != len(node.args) or func.args.defaults:
