@@ -13,8 +13,13 @@ the first-run compile cost, and peak memory, each measured here.
 - with ``--huge``: one-at-a-time joins at n = 100,000 (the one-sided wedge, 6.25 * 10^9
   messages, every one delivered; about ten minutes), and the wave engine on the same run.
 
+- with ``--against PATH``: this checkout against another one (a worktree of the commit
+  before), back to back in fresh processes, alternating, each after a warm-up run: the
+  wedge, concurrent n = 10,000 and the default sweep (8 runs each; with ``--quick`` 2, and
+  small sizes but for the sweep).
+
 Run: .venv/bin/python -m benchmarks compiled_engine   (or benchmarks/compiled_engine.py
-[--quick] [--huge])
+[--quick] [--huge] [--against PATH])
 """
 
 from __future__ import annotations
@@ -112,6 +117,8 @@ from model.engine.compiled.kernel import kernel_module
 kernel_module()
 imported = time.perf_counter() - t0
 kind, n, engine, ahead = {kind!r}, {n!r}, {engine!r}, {ahead!r}
+if {warm!r}:
+    one_sided_wedge(50, engine).run_to_rest()  # (the kernel loaded from the cache: not timed)
 t1 = time.perf_counter()
 model = None
 if kind != "baseline":
@@ -131,19 +138,52 @@ print(json.dumps({{
 
 def child(
     kind: str, n: int, cache_dir: str | None = None, engine: str = "compiled",
-    ahead: int | None = None,
+    ahead: int | None = None, root: Path = ROOT, warm: bool = False,
 ) -> dict:  # fmt: skip
-    """One case in a fresh interpreter (optionally with its own numba cache folder, or with
-    the kernel asking ``ahead`` deliveries ahead for the rows it will read: 0, never)."""
-    env = dict(os.environ)
+    """One case in a fresh interpreter (optionally with its own numba cache folder, with the
+    kernel asking ``ahead`` deliveries ahead for the rows it will read: 0, never; or in another
+    checkout ``root``, with its own venv)."""
+    env = {**os.environ, "PYTHONPATH": str(root)}
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = cache_dir
-    code = CHILD.format(root=str(ROOT), kind=kind, n=n, engine=engine, ahead=ahead)
+    code = CHILD.format(root=str(root), kind=kind, n=n, engine=engine, ahead=ahead, warm=warm)
+    python = root / ".venv" / "bin" / "python"
     out = subprocess.run(
-        [sys.executable, "-c", code],
-        check=True, capture_output=True, text=True, cwd=ROOT, env=env,
+        [str(python) if python.exists() else sys.executable, "-c", code],
+        check=True, capture_output=True, text=True, cwd=root, env=env,
     )  # fmt: skip
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+SWEEP_CHILD = """
+import json, sys, tempfile
+sys.path.insert(0, {root!r})
+from benchmarks.sweep_workers import timed
+with tempfile.TemporaryDirectory() as folder:
+    print(json.dumps({{"run": timed(2, folder + "/out")}}))
+"""
+
+
+def against(old: Path, reps: int, quick: bool) -> None:
+    """This checkout against another (``--against PATH``, e.g. a worktree of the commit
+    before), back to back: fresh processes, old and new alternating, the one-sided wedge at
+    n = 1,000, concurrent n = 10,000 and the default sweep on 2 workers."""
+    trees = {"old": old.resolve(), "new": ROOT}
+    cases = [("one-sided", 200 if quick else 1_000), ("concurrent", 500 if quick else 10_000)]
+    for kind, n in [*cases, ("sweep", 0)]:
+        for rep in range(reps):
+            for name in ("old", "new") if rep % 2 == 0 else ("new", "old"):
+                if kind == "sweep":
+                    code = SWEEP_CHILD.format(root=str(trees[name]))
+                    env = {**os.environ, "PYTHONPATH": str(trees[name])}
+                    out = subprocess.run(
+                        [str(trees[name] / ".venv" / "bin" / "python"), "-c", code],
+                        check=True, capture_output=True, text=True, cwd=trees[name], env=env,
+                    )  # fmt: skip
+                    seconds = json.loads(out.stdout.strip().splitlines()[-1])["run"]
+                else:
+                    seconds = child(kind, n, root=trees[name], warm=True)["run"]
+                print(f"{kind} n={n:,} run {rep} {name}: {seconds:.3f} s", flush=True)
 
 
 def first_run() -> None:
@@ -192,6 +232,9 @@ def main() -> None:
     """Print every figure (``--quick``: small sizes, a smoke check of this module; ``--huge``:
     also one at a time at n = 100,000, about ten minutes)."""
     quick = "--quick" in sys.argv[1:]
+    if "--against" in sys.argv[1:]:
+        against(Path(sys.argv[sys.argv.index("--against") + 1]), 2 if quick else 8, quick)
+        return
     per_message(200 if quick else 1_000, with_messages=True)
     kernel_share(200 if quick else 1_000)
     large_and_memory(500 if quick else 10_000)
