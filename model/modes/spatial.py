@@ -17,6 +17,7 @@ from mesa.time import Schedule
 
 from model.engine.clock import check_clock
 from model.modes.script import check_number
+from model.modes.search import Searcher, Steps, contacts, nearest_within, tree
 from model.protocol.state import Status
 from model.world.geometry import right_vector, to_world
 from model.world.obstacles import Obstacle, clearance, nearest, parse_obstacles, segment_clear
@@ -101,16 +102,6 @@ def recovery_vector(
     tv_y = sum(v * c * math.sin(beta) for beta, v, c in legs)
     mv_x, mv_y = ov_x - tv_x, ov_y - tv_y
     return (mv_x, mv_y, math.hypot(mv_x, mv_y), math.atan2(mv_y, mv_x))
-
-
-@dataclass
-class Searcher:
-    """A free agent's search: its course and the strength of the last beacon it heard."""
-
-    course: float
-    last: float | None = None
-    hearing: bool = False
-    sampled: bool = False  # a beacon round has told it whether it hears one
 
 
 @dataclass
@@ -327,7 +318,7 @@ class Spatial:
             # timeout, can start): stop ticking, so idle time costs nothing.
             self._ticker.stop()
             return
-        model.sync_positions()
+        self._sync()
         if self.searchers and model.time + 1e-9 >= self._next_beacon:
             self._beacon_round()
         while self._next_beacon <= model.time + 1e-9:
@@ -351,14 +342,16 @@ class Spatial:
         """Every member sends HELLO; each free agent compares the strongest with the last."""
         model = self.model
         _, points = self._member_points()
-        for agent, s in self.searchers.items():
+        order = list(self.searchers)
+        at = np.array([a.world_pos for a in order]).reshape(-1, 2)
+        _, dist = nearest_within(tree(points), points, at, self.p.beacon_range)
+        for agent, near in zip(order, dist.tolist(), strict=True):
+            s = self.searchers[agent]
             s.sampled = True
-            dist = np.hypot(*(points - agent.world_pos).T)
-            heard = dist[dist <= self.p.beacon_range]
-            if heard.size == 0:
+            if near == math.inf:
                 s.hearing, s.last = False, None  # section 4.2.2: no HELLO, no move
                 continue
-            strength = 1.0 / (1.0 + (float(heard.min()) / model.spacing) ** 2)
+            strength = 1.0 / (1.0 + (near / model.spacing) ** 2)
             if s.last is not None and strength <= s.last:
                 s.course += float(model.rng.uniform(0.5 * math.pi, 1.5 * math.pi))
             s.hearing, s.last = True, strength
@@ -366,46 +359,46 @@ class Spatial:
     def _search(self) -> None:
         """Free agents hearing a beacon move at sv; obstacles and other free agents deflect."""
         step = self.p.searching_velocity * MOTION_DT
-        for agent, s in self.searchers.items():
-            if not s.hearing:
-                continue
-            pos = agent.world_pos
-            u = np.array([math.cos(s.course), math.sin(s.course)])
-            normal = self._free_block(agent, pos, pos + step * u)
-            if normal is not None:
-                t = np.array([-normal[1], normal[0]])
-                t = t if t @ u >= 0 else -t
-                s.course = math.atan2(t[1], t[0])
-                u = t
-                if self._free_block(agent, pos, pos + step * u) is not None:
-                    continue
-            agent.world_pos = pos + step * u
-            agent.position = agent.world_pos
+        steps = Steps(self.searchers, self.p.obstacles, self.margin, self.p.contact_range, step)
+        self._place(steps.run())
         members, points = self._member_points()
-        for agent in list(self.searchers):
-            if not members:
+        if not members or self.model.failures.healing:
+            return
+        order = list(self.searchers)
+        at = np.array([a.world_pos for a in order]).reshape(-1, 2)
+        for row, k in contacts(tree(points), points, at, self.p.contact_range):
+            if self.model.failures.healing:
                 break
-            dist = np.hypot(*(points - agent.world_pos).T)
-            k = int(np.argmin(dist))
-            if dist[k] <= self.p.contact_range and not self.model.failures.healing:
-                self._discover(agent, members[k])
+            self._discover(order[row], members[k])
 
-    def _free_block(
-        self, agent: FormationAgent, pos: np.ndarray, nxt: np.ndarray
-    ) -> np.ndarray | None:
-        """The outward normal of what blocks a free agent's step, or None if it is clear."""
-        obstacles = self.p.obstacles
-        gap = clearance(obstacles, nxt)
-        if gap < self.margin and gap < clearance(obstacles, pos):
-            return nearest(obstacles, pos).normal(pos)
-        for other in self.searchers:
-            if other is agent:
-                continue
-            q = other.world_pos
-            now, then = math.hypot(*(pos - q)), math.hypot(*(nxt - q))
-            if then < self.p.contact_range and then < now:
-                return (pos - q) / now if now > 0 else np.array([1.0, 0.0])
-        return None
+    def _place(self, agents: list[FormationAgent]) -> None:
+        """Write these agents' world positions into Mesa's space, in one step."""
+        if not agents:
+            return
+        space = self.model.space
+        at = np.array([a.world_pos for a in agents])
+        space.in_bounds(np.max(np.abs(at), axis=0))  # (grows the space to hold them all)
+        space.agent_positions[[space._agent_to_index[a] for a in agents]] = at
+
+    def _sync(self) -> None:
+        """Every agent on the frame to its current place (world and Mesa), in one vectorised
+        step: what ``FormationModel.sync_positions`` does one agent at a time."""
+        model = self.model
+        now = model.time
+        riders = [a for a in model.agents if a.offset is not None and a.detour is None]
+        if not riders:
+            return
+        offsets = np.array([a.shown_offset(now) for a in riders])
+        heads = np.array([a.heading for a in riders])
+        x, y = offsets[:, 0], offsets[:, 1]
+        hx, hy = heads[:, 0], heads[:, 1]
+        origin, d = model.frame.origin(), model.spacing
+        world = np.empty((len(riders), 2))
+        world[:, 0] = origin[0] + d * (x * hy + y * hx)  # (to_world: r = (hy, -hx))
+        world[:, 1] = origin[1] + d * (x * -hx + y * hy)
+        for agent, pos in zip(riders, world, strict=True):
+            agent.world_pos = pos
+        self._place(riders)
 
     def _discover(self, agent: FormationAgent, member: FormationAgent) -> None:
         """Contact: the free agent starts the Discovered-agent negotiation (row b)."""
