@@ -55,7 +55,7 @@ PARAMETER_KEYS = tuple(DEFAULTS)
 LATER_KEYWORDS = (
     *("loss", "beacon_period", "beacon_timeout", "failures", "leaves", "fail_target"),
     *("mode", "searching_velocity", "beacon_range", "workspace", "contact_range"),
-    *("obstacles", "recovery_timeout", "engine", "protocol", "fail_at"),
+    *("obstacles", "recovery_timeout", "engine", "protocol", "fail_at", "lost", "drift"),
 )
 
 #: Values that compute exactly the same run as another and are keyed as it: engine "compiled"

@@ -113,6 +113,9 @@ class FormationModel(Model):
             p.obstacles,
             p.recovery_timeout,
             p.formation_velocity,
+            p.n_agents,
+            p.lost,
+            p.drift,
         )
         if p.mode == "spatial":
             for name, value in (("arrival", arrival), ("events", p.events)):

@@ -29,7 +29,8 @@ from model.modes.script import (
     parse_formation,
     parse_switch,
 )
-from model.modes.spatial import MODES
+from model.modes.search import LOST_RULES
+from model.modes.spatial import DRIFT_RULES, MODES
 from model.protocol.baselines import PROTOCOLS
 from model.world.geometry import check_scale, unit_heading
 from model.world.obstacles import parse_obstacles
@@ -197,12 +198,14 @@ KEYWORDS: tuple[Keyword, ...] = (
     Keyword("beacon_period", 1.0, "time between the members' HELLO beacons",
             number(strict=True, clock=True), "--beacon-period", float,
             hint="float"),
-    Keyword("beacon_range", 30.0, "distance within which a beacon is heard (spatial mode)",
-            number(strict=True), "--beacon-range", float,
-            hint="float"),
-    Keyword("workspace", 20.0, "side of the square free agents scatter in (spatial mode)",
-            number(strict=True), "--workspace", float,
-            hint="float"),
+    Keyword("beacon_range", None, "distance within which a beacon is heard (spatial mode; "
+            "default 30 up to 11 agents, 30·√(n/11) beyond)",
+            number(strict=True, optional=True), "--beacon-range", float,
+            hint="float | None"),
+    Keyword("workspace", None, "side of the square free agents scatter in (spatial mode; "
+            "default 20 up to 11 agents, 20·√(n/11) beyond)",
+            number(strict=True, optional=True), "--workspace", float,
+            hint="float | None"),
     Keyword("contact_range", 1.0, "a free agent this close to a member meets it (spatial mode)",
             number(strict=True), "--contact-range", float,
             hint="float"),
@@ -213,6 +216,14 @@ KEYWORDS: tuple[Keyword, ...] = (
     Keyword("recovery_timeout", 60.0, "a member still detouring after this leaves and searches",
             number(strict=True, clock=True), "--recovery-timeout", float,
             hint="float"),
+    Keyword("lost", "stay", "a free agent hearing no beacon: stay (section 4.2.2) or walk "
+            "on at random (spatial mode)", choice(LOST_RULES), "--lost", choices=LOST_RULES,
+            hint="str"),
+    Keyword("drift", None, "thesis: each balance moves the formation on; anchored: the "
+            "leader stays on the meeting point's track (spatial mode; default thesis up to 11 "
+            "agents, anchored beyond)", choice(DRIFT_RULES, optional=True), "--drift",
+            choices=DRIFT_RULES,
+            hint="str | None"),
     Keyword("loss", 0.0, "probability that a transmission is lost, in [0, 0.5)", loss,
             "--loss", float,
             hint="float"),

@@ -203,10 +203,12 @@ def test_the_spatial_scenario_runs_from_the_command_line():
 
 def test_the_spatial_sweep_is_shipped_and_runs_with_its_columns(tmp_path):
     shipped = load_sweep(SHIPPED / "spatial.toml")
-    assert len(shipped) == 100
-    text = (SHIPPED / "spatial.toml").read_text().replace("seeds = 100", "seeds = 3")
-    text += "obstacles = [[], [{circle = [0.5, 14.0, 1.5]}]]\n"
-    sweep = parse_sweep(text, "spatial-small")
+    assert len(shipped) == 4 * 3 * 2 * 5 + 3 * 2 * 2 + 3 * 2 * 1  # n, shapes, obstacles, seeds
+    text = (SHIPPED / "spatial.toml").read_text()
+    text = text.replace("n_agents = [11, 45, 100, 200, 500, 1000]", "n_agents = 11")
+    text = text.replace('formation = ["wedge", "line", "column"]', 'formation = "wedge"')
+    text = text[: text.index("[seeds_by.n_agents]")]
+    sweep = parse_sweep(text.replace("seeds = 5", "seeds = 3"), "spatial-small")
     outcome = run_sweep(sweep, str(tmp_path / "out"), workers=1, progress=False)
     assert outcome.failed == 0
     runs = read_table(tmp_path / "out", "runs")

@@ -44,6 +44,14 @@ class Searcher:
         return self.hearing or self.walking
 
 
+def points_of(agents: Sequence[FormationAgent]) -> np.ndarray:
+    """The agents' world positions as one (n, 2) array (np.array over many small arrays is
+    several times slower than joining them)."""
+    if not agents:
+        return np.empty((0, 2))
+    return np.concatenate([a.world_pos for a in agents]).reshape(-1, 2)
+
+
 def tree(points: np.ndarray) -> cKDTree | None:
     """A k-d tree over points (None for no points)."""
     return cKDTree(points) if len(points) else None
@@ -104,7 +112,7 @@ class Steps:
         self.margin = margin
         self.contact = contact_range
         self.step = step
-        at = np.array([a.world_pos for a in self.order]).reshape(-1, 2)
+        at = points_of(self.order)
         self.index = tree(at)
         # Nothing moves further than one step in a tick: a free agent that could block a step
         # from pos lies within contact + 2 steps of pos where the tree saw it.
@@ -115,7 +123,7 @@ class Steps:
         rows = [i for i, a in enumerate(self.order) if self.searchers[a].moving]
         if not rows:
             return []
-        at = np.array([self.order[i].world_pos for i in rows])
+        at = points_of([self.order[i] for i in rows])
         courses = [self.searchers[self.order[i]].course for i in rows]
         u = np.array([[math.cos(c), math.sin(c)] for c in courses])
         near = self.index.query_ball_point(at, self.reach)

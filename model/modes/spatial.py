@@ -17,8 +17,17 @@ from mesa.time import Schedule
 
 from model.engine.clock import check_clock
 from model.modes.script import check_number
-from model.modes.search import Searcher, Steps, contacts, nearest_within, tree
-from model.protocol.state import Status
+from model.modes.search import (
+    LOST_RULES,
+    WALK_TURN,
+    Searcher,
+    Steps,
+    contacts,
+    nearest_within,
+    points_of,
+    tree,
+)
+from model.protocol.state import PublicRole, Role, Status
 from model.world.geometry import right_vector, to_world
 from model.world.obstacles import Obstacle, clearance, nearest, parse_obstacles, segment_clear
 
@@ -27,11 +36,25 @@ if TYPE_CHECKING:
     from model.protocol.agents import FormationAgent
 
 MODES = ("scripted", "spatial")
+#: What a wedge balance does to where the formation is: the thesis's rule moves the heavy side
+#: forward two slots and so the leader's slot one forward and one sideways at every balance;
+#: "anchored" shifts the frame back after it, so the leader stays on the meeting point's track.
+DRIFT_RULES = ("thesis", "anchored")
 MOTION_DT = 0.25  # the motion tick: free and detouring agents move every dt time units
 TURN_LOG = math.radians(5.0)  # section 3.4: a heading change beyond 5 degrees starts a new leg
 CLEARANCE = 0.25  # distance kept from obstacles, in units of d
 TIE = 0.05  # when neither way round gets this much closer, the side is drawn at random
 SPAWN_TRIES = 1000
+#: The defaults of the thesis's scenario (11 agents); beyond 11 agents both grow as √(n/11),
+#: which keeps the free agents' density and the range-to-workspace ratio of that scenario.
+THESIS_AGENTS, THESIS_WORKSPACE, THESIS_BEACON_RANGE = 11, 20.0, 30.0
+
+
+def scale(n_agents: int | None) -> float:
+    """How much the default workspace and beacon range grow for n agents: max(1, √(n/11))."""
+    if not isinstance(n_agents, int) or n_agents <= THESIS_AGENTS:
+        return 1.0  # (None: events give the agents; a bad count is refused later, in one line)
+    return math.sqrt(n_agents / THESIS_AGENTS)
 
 
 @dataclass(frozen=True)
@@ -45,22 +68,29 @@ class SpatialParams:
     contact_range: float
     obstacles: tuple[Obstacle, ...]
     recovery_timeout: float
+    lost: str = "stay"
+    drift: str = "thesis"
 
 
 def check_spatial(
     mode: str,
     searching_velocity: float,
     beacon_period: float,
-    beacon_range: float,
-    workspace: float,
+    beacon_range: float | None,
+    workspace: float | None,
     contact_range: float,
     obstacles: Sequence[Any],
     recovery_timeout: float,
     formation_velocity: float,
+    n_agents: int | None = None,
+    lost: str = "stay",
+    drift: str | None = None,
 ) -> SpatialParams:
     """Validate the spatial keywords (also in scripted mode, where they are unused).
 
-    ``beacon_period`` comes already checked (``model.failures.check_beacons``).
+    ``beacon_period`` comes already checked (``model.failures.check_beacons``); a
+    ``beacon_range`` or ``workspace`` of None takes its default for ``n_agents`` (``scale``),
+    a ``drift`` of None the thesis's rule up to 11 agents and "anchored" beyond.
     """
     if mode not in MODES:
         raise ValueError(f"mode {mode!r}: expected one of {', '.join(MODES)}")
@@ -70,10 +100,18 @@ def check_spatial(
             f"searching_velocity {searching_velocity!r}: expected a number > "
             f"formation_velocity {formation_velocity!r} (section 4.1)"
         )
+    grow = scale(n_agents)
+    beacon_range = THESIS_BEACON_RANGE * grow if beacon_range is None else beacon_range
+    workspace = THESIS_WORKSPACE * grow if workspace is None else workspace
+    if drift is None:
+        drift = "thesis" if scale(n_agents) == 1.0 else "anchored"
     check_number(beacon_range, "beacon_range", strict=True)
     check_number(workspace, "workspace", strict=True)
     check_number(contact_range, "contact_range", strict=True)
     check_clock(check_number(recovery_timeout, "recovery_timeout", strict=True), "recovery_timeout")
+    for name, value, allowed in (("lost", lost, LOST_RULES), ("drift", drift, DRIFT_RULES)):
+        if value not in allowed:
+            raise ValueError(f"{name} {value!r}: expected one of {', '.join(allowed)}")
     return SpatialParams(
         float(searching_velocity),
         float(beacon_period),
@@ -82,6 +120,8 @@ def check_spatial(
         float(contact_range),
         parse_obstacles(obstacles),
         float(recovery_timeout),
+        lost,
+        drift,
     )
 
 
@@ -153,6 +193,8 @@ class Spatial:
         self.blocked_leavers: set[FormationAgent] = set()  # timed out of a standing formation
         self.motion_end = 0.0  # the searchers' and detours' clock, apart from the protocol's
         self._next_beacon = 0.0
+        self.anchor = (0.0, 0.0)  # the leader's offset the frame was last anchored on
+        self.side_difference_max = 0
         self._check_meeting_point()
         for _ in range(n_free):
             self._spawn()
@@ -189,7 +231,13 @@ class Spatial:
 
     # --- the state the model asks about ---------------------------------------------------
     def idle(self) -> bool:
-        """No agent searching, no detour under way, no obstacle still ahead of the formation."""
+        """No agent searching, no detour under way, no obstacle still ahead of the formation.
+
+        With drift "anchored" the frame is first anchored on the leader (``_anchor``): the
+        last balances may come after the last searcher joined, when no tick runs any more.
+        """
+        if self.p.drift == "anchored":
+            self._anchor()
         return (
             not self.searchers
             and not self.detouring
@@ -239,7 +287,7 @@ class Spatial:
         model = self.model
         if not self.searchers or self.detouring or self._obstacles_ahead():
             return []
-        if any(s.hearing or not s.sampled for s in self.searchers.values()):
+        if any(s.moving or not s.sampled for s in self.searchers.values()):
             return []
         if model.formation_velocity > 0:
             h = np.array(model.heading)
@@ -280,7 +328,7 @@ class Spatial:
                 "an obstacle's clearance, and the formation does not move "
                 "(formation_velocity 0): such a slot cannot be held"
             )
-        lost = sorted(a.unique_id for a, s in self.searchers.items() if not s.hearing)
+        lost = sorted(a.unique_id for a, s in self.searchers.items() if not s.moving)
         if lost:
             return f"out_of_range: agents {lost} hear no beacon and stay where they are"
         if self.searchers:
@@ -305,6 +353,7 @@ class Spatial:
     def note_join(self, agent: FormationAgent) -> None:
         """A join: if the agent had been lost to a timeout, how long it took to rejoin."""
         self.blocked_leavers.discard(agent)
+        self.note_sides()
         left = self.departed_at.pop(agent, None)
         if left is not None:
             self.rejoin_times.append(self.model.time - left)
@@ -318,6 +367,8 @@ class Spatial:
             # timeout, can start): stop ticking, so idle time costs nothing.
             self._ticker.stop()
             return
+        if self.p.drift == "anchored":
+            self._anchor()
         self._sync()
         if self.searchers and model.time + 1e-9 >= self._next_beacon:
             self._beacon_round()
@@ -336,21 +387,25 @@ class Spatial:
 
     def _member_points(self) -> tuple[list[FormationAgent], np.ndarray]:
         members = [a for a in self.model.members if a.SF is Status.IN_FORMATION]
-        return members, np.array([a.world_pos for a in members]).reshape(-1, 2)
+        return members, points_of(members)
 
     def _beacon_round(self) -> None:
         """Every member sends HELLO; each free agent compares the strongest with the last."""
         model = self.model
         _, points = self._member_points()
         order = list(self.searchers)
-        at = np.array([a.world_pos for a in order]).reshape(-1, 2)
+        at = points_of(order)
         _, dist = nearest_within(tree(points), points, at, self.p.beacon_range)
         for agent, near in zip(order, dist.tolist(), strict=True):
             s = self.searchers[agent]
             s.sampled = True
             if near == math.inf:
                 s.hearing, s.last = False, None  # section 4.2.2: no HELLO, no move
+                if self.p.lost == "walk":  # (or it walks on, its course turning at random)
+                    s.walking = True
+                    s.course += float(model.rng.uniform(-WALK_TURN, WALK_TURN))
                 continue
+            s.walking = False
             strength = 1.0 / (1.0 + (near / model.spacing) ** 2)
             if s.last is not None and strength <= s.last:
                 s.course += float(model.rng.uniform(0.5 * math.pi, 1.5 * math.pi))
@@ -365,18 +420,52 @@ class Spatial:
         if not members or self.model.failures.healing:
             return
         order = list(self.searchers)
-        at = np.array([a.world_pos for a in order]).reshape(-1, 2)
+        at = points_of(order)
         for row, k in contacts(tree(points), points, at, self.p.contact_range):
             if self.model.failures.healing:
                 break
             self._discover(order[row], members[k])
+
+    def _anchor(self) -> None:
+        """Drift "anchored": shift the frame so the leader's slot is the meeting point's track.
+
+        Each balance moves the leader's slot in the frame; the whole frame moves back by as
+        much, at the first tick with a leader in role and no member detouring (a detour's
+        recovery vector knows only the frame's own motion), so no agent's offset changes.
+        """
+        model = self.model
+        leader = model.leader_agent
+        if self.detouring or leader.offset is None or leader.R is not Role.LEADER:
+            return
+        dx, dy = leader.offset[0] - self.anchor[0], leader.offset[1] - self.anchor[1]
+        if dx == 0.0 and dy == 0.0:
+            return
+        model.frame.start = (
+            model.frame.start - to_world((dx, dy), (0.0, 0.0), model.heading, 1.0) * model.spacing
+        )
+        self.anchor = (leader.offset[0], leader.offset[1])
+
+    def drift(self) -> float:
+        """How far the leader is from the meeting point's track (start + fv·t·heading), in d."""
+        model = self.model
+        track = model.formation_velocity * model.time * np.array(model.heading)
+        return float(math.hypot(*(self._now_at(model.leader_agent) - track)) / model.spacing)
+
+    def note_sides(self, _agent: FormationAgent | None = None) -> None:
+        """After a join: the largest difference between the sides' member counts so far."""
+        left = right = 0
+        for a in self.model.members:
+            role = a.public_role
+            left += role is PublicRole.LEFT_FOLLOWER
+            right += role is PublicRole.RIGHT_FOLLOWER
+        self.side_difference_max = max(self.side_difference_max, abs(left - right))
 
     def _place(self, agents: list[FormationAgent]) -> None:
         """Write these agents' world positions into Mesa's space, in one step."""
         if not agents:
             return
         space = self.model.space
-        at = np.array([a.world_pos for a in agents])
+        at = points_of(agents)
         space.in_bounds(np.max(np.abs(at), axis=0))  # (grows the space to hold them all)
         space.agent_positions[[space._agent_to_index[a] for a in agents]] = at
 
