@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 from matplotlib.figure import Figure
 
-from analysis import faults, plots, table41
+from analysis import faults, plots, spatial, table41
 from analysis.figures import CAPTIONS, write_figures
 from analysis.fits import LEVEL
 from analysis.growth import QUANTITIES
@@ -196,6 +196,22 @@ def _move_into(staging: Path, out: Path) -> None:
         os.replace(source, target)
 
 
+def _blocks(results: Results, folder: str | Path, staging: Path) -> list[Block]:
+    """The report of a scripted sweep: growth and fits, with the baselines' and faults' parts."""
+    measured = table41.blocks(results, staging) if table41.applies(results) else []
+    rest = table41.thesis_only(results) if measured else results
+    faulty = faults.applies(results)
+    if faulty:  # (issue 17: the fault runs have a section of their own)
+        measured += faults.blocks(results)
+        rest = faults.fault_free(rest)
+    if faulty and rest.runs["n_agents"].nunique() < 2:  # no growth to fit: the section
+        blocks = [Block("h1", FAULTS_TITLE), Block("p", faults.describe(results, folder))]
+    else:
+        blocks = build(rest, folder, staging)
+    blocks[2:2] = measured  # (issue 16: after the title and the description)
+    return blocks
+
+
 def write_report(folder: str | Path, out: str | Path) -> Path:
     """Write report.md, report.html and the figures into out; return the Markdown's path.
 
@@ -209,17 +225,10 @@ def write_report(folder: str | Path, out: str | Path) -> Path:
         raise ValueError(f"{str(folder)!r} holds no finished runs yet")
     staging = Path(tempfile.mkdtemp(prefix=".report-", dir=_nearest_existing(out)))
     try:
-        measured = table41.blocks(results, staging) if table41.applies(results) else []
-        rest = table41.thesis_only(results) if measured else results
-        faulty = faults.applies(results)
-        if faulty:  # (issue 17: the fault runs have a section of their own)
-            measured += faults.blocks(results)
-            rest = faults.fault_free(rest)
-        if faulty and rest.runs["n_agents"].nunique() < 2:  # no growth to fit: the section
-            blocks = [Block("h1", FAULTS_TITLE), Block("p", faults.describe(results, folder))]
+        if spatial.applies(results):  # (issue 25: a spatial sweep has a report of its own)
+            blocks = [Block("h1", spatial.TITLE), *spatial.blocks(results, staging)[1:]]
         else:
-            blocks = build(rest, folder, staging)
-        blocks[2:2] = measured  # (issue 16: after the title and the description)
+            blocks = _blocks(results, folder, staging)
         (staging / "report.md").write_text(to_markdown(blocks), encoding="utf-8")
         (staging / "report.html").write_text(to_html(blocks), encoding="utf-8")
         _move_into(staging, out)

@@ -21,6 +21,7 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
+from batch.execute import side_meter
 from model import FormationModel, invariants
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -97,11 +98,12 @@ def table(seeds: int, sizes: list[int], shapes: tuple[str, ...], **kw: Any) -> N
             for seed in range(seeds):
                 started = time.perf_counter()
                 model = FormationModel(n_agents=n, mode="spatial", formation=shape, rng=seed, **kw)
+                worst = side_meter(model)
                 snap = model.run_to_rest()
                 walls.append(time.perf_counter() - started)
                 rest += snap["at_rest"]
                 stranded.append(snap["metrics"]["out_of_range"])
-                sides.append(model.spatial.side_difference_max)
+                sides.append(worst[0])
                 drifts.append(model.spatial.drift())
                 if snap["at_rest"]:
                     times.append(snap["metrics"]["time_to_rest"])

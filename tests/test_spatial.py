@@ -13,6 +13,7 @@ from helpers import run_cli
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
+from analysis.report import write_report
 from batch import load_sweep, read_table, run_sweep
 from batch.sweep import SHIPPED, parse_sweep
 from model import FormationModel, invariants
@@ -220,3 +221,8 @@ def test_the_spatial_sweep_is_shipped_and_runs_with_its_columns(tmp_path):
     assert (with_obstacle["avoidance_episodes"] > 0).all()
     joins = read_table(tmp_path / "out", "joins")
     assert {"met_side", "met_index"} <= set(joins.columns)
+    assert (runs["drift"] >= 0).all()  # (issue 25: the leader's distance from its track)
+    report = write_report(tmp_path / "out", tmp_path / "report").read_text()
+    assert "# The spatial scenario at scale" in report and "largest side difference" in report
+    for stem in ("spatial_rest", "spatial_paths"):
+        assert (tmp_path / "report" / f"{stem}.png").stat().st_size > 0

@@ -27,7 +27,7 @@ from model.modes.search import (
     points_of,
     tree,
 )
-from model.protocol.state import PublicRole, Role, Status
+from model.protocol.state import Role, Status
 from model.world.geometry import right_vector, to_world
 from model.world.obstacles import Obstacle, clearance, nearest, parse_obstacles, segment_clear
 
@@ -194,7 +194,6 @@ class Spatial:
         self.motion_end = 0.0  # the searchers' and detours' clock, apart from the protocol's
         self._next_beacon = 0.0
         self.anchor = (0.0, 0.0)  # the leader's offset the frame was last anchored on
-        self.side_difference_max = 0
         self._check_meeting_point()
         for _ in range(n_free):
             self._spawn()
@@ -353,7 +352,6 @@ class Spatial:
     def note_join(self, agent: FormationAgent) -> None:
         """A join: if the agent had been lost to a timeout, how long it took to rejoin."""
         self.blocked_leavers.discard(agent)
-        self.note_sides()
         left = self.departed_at.pop(agent, None)
         if left is not None:
             self.rejoin_times.append(self.model.time - left)
@@ -450,15 +448,6 @@ class Spatial:
         model = self.model
         track = model.formation_velocity * model.time * np.array(model.heading)
         return float(math.hypot(*(self._now_at(model.leader_agent) - track)) / model.spacing)
-
-    def note_sides(self, _agent: FormationAgent | None = None) -> None:
-        """After a join: the largest difference between the sides' member counts so far."""
-        left = right = 0
-        for a in self.model.members:
-            role = a.public_role
-            left += role is PublicRole.LEFT_FOLLOWER
-            right += role is PublicRole.RIGHT_FOLLOWER
-        self.side_difference_max = max(self.side_difference_max, abs(left - right))
 
     def _place(self, agents: list[FormationAgent]) -> None:
         """Write these agents' world positions into Mesa's space, in one step."""
