@@ -66,20 +66,21 @@ def summary(name: str, seeds: int, **overrides: object) -> None:
 
 
 def speed(sizes: list[int], same: bool) -> None:
-    """Wall time to rest of one wedge run (seed 0) per size, on this process's one core."""
+    """Wall and CPU time to rest of one wedge run (seed 0) per size, on this process's one core
+    (CPU time is the fair figure on a machine others share)."""
     for n in sizes:
         grow = max(1.0, math.sqrt(n / 11))
         kw: dict[str, Any] = {"workspace": 20.0 * grow, "beacon_range": 30.0 * grow} if same else {}
         if same and "drift" in inspect.signature(FormationModel).parameters:
             kw["drift"] = "thesis"  # (the older code knows only the thesis's drift)
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.process_time()
         model = FormationModel(n_agents=n, mode="spatial", formation="wedge", rng=0, **kw)
         snap = model.run_to_rest()
-        wall = time.perf_counter() - started
+        wall, cpu = time.perf_counter() - started, time.process_time() - cpu
         joined = snap["metrics"]["joins"]
         print(
-            f"n = {n}{' (same keywords)' if same else ''}: {wall:.1f} s to rest "
-            f"{snap['at_rest']} at t = {snap['time']:.1f}, {joined} joins, "
+            f"n = {n}{' (same keywords)' if same else ''}: {wall:.1f} s wall, {cpu:.1f} s CPU "
+            f"to rest {snap['at_rest']} at t = {snap['time']:.1f}, {joined} joins, "
             f"{snap['metrics']['messages_total']} messages"
         )
 
@@ -89,18 +90,18 @@ def table(seeds: int, sizes: list[int], shapes: tuple[str, ...], **kw: Any) -> N
     measures (largest side difference, drift of the leader, time to rest)."""
     print(
         "| n | shape | at rest | stranded (max) | side difference max | drift (d) "
-        "| time to rest | wall per run |"
+        "| time to rest | CPU per run |"
     )
     print("|---|---|---|---|---|---|---|---|")
     for n in sizes:
         for shape in shapes:
             rest, stranded, sides, drifts, times, walls = 0, [], [], [], [], []
             for seed in range(seeds):
-                started = time.perf_counter()
+                started = time.process_time()
                 model = FormationModel(n_agents=n, mode="spatial", formation=shape, rng=seed, **kw)
                 worst = side_meter(model)
                 snap = model.run_to_rest()
-                walls.append(time.perf_counter() - started)
+                walls.append(time.process_time() - started)
                 rest += snap["at_rest"]
                 stranded.append(snap["metrics"]["out_of_range"])
                 sides.append(worst[0])
