@@ -13,6 +13,7 @@ from helpers import run_cli
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
+from analysis.report import write_report
 from batch import load_sweep, read_table, run_sweep
 from batch.sweep import SHIPPED, parse_sweep
 from model import FormationModel, invariants
@@ -203,10 +204,12 @@ def test_the_spatial_scenario_runs_from_the_command_line():
 
 def test_the_spatial_sweep_is_shipped_and_runs_with_its_columns(tmp_path):
     shipped = load_sweep(SHIPPED / "spatial.toml")
-    assert len(shipped) == 100
-    text = (SHIPPED / "spatial.toml").read_text().replace("seeds = 100", "seeds = 3")
-    text += "obstacles = [[], [{circle = [0.5, 14.0, 1.5]}]]\n"
-    sweep = parse_sweep(text, "spatial-small")
+    assert len(shipped) == 4 * 3 * 2 * 5 + 3 * 2 * 2 + 3 * 2 * 1  # n, shapes, obstacles, seeds
+    text = (SHIPPED / "spatial.toml").read_text()
+    text = text.replace("n_agents = [11, 45, 100, 200, 500, 1000]", "n_agents = 11")
+    text = text.replace('formation = ["wedge", "line", "column"]', 'formation = "wedge"')
+    text = text[: text.index("[seeds_by.n_agents]")]
+    sweep = parse_sweep(text.replace("seeds = 5", "seeds = 3"), "spatial-small")
     outcome = run_sweep(sweep, str(tmp_path / "out"), workers=1, progress=False)
     assert outcome.failed == 0
     runs = read_table(tmp_path / "out", "runs")
@@ -218,3 +221,8 @@ def test_the_spatial_sweep_is_shipped_and_runs_with_its_columns(tmp_path):
     assert (with_obstacle["avoidance_episodes"] > 0).all()
     joins = read_table(tmp_path / "out", "joins")
     assert {"met_side", "met_index"} <= set(joins.columns)
+    assert (runs["drift"] >= 0).all()  # (issue 25: the leader's distance from its track)
+    report = write_report(tmp_path / "out", tmp_path / "report").read_text()
+    assert "# The spatial scenario at scale" in report and "largest side difference" in report
+    for stem in ("spatial_rest", "spatial_paths"):
+        assert (tmp_path / "report" / f"{stem}.png").stat().st_size > 0

@@ -17,7 +17,17 @@ from mesa.time import Schedule
 
 from model.engine.clock import check_clock
 from model.modes.script import check_number
-from model.protocol.state import Status
+from model.modes.search import (
+    LOST_RULES,
+    WALK_TURN,
+    Searcher,
+    Steps,
+    contacts,
+    nearest_within,
+    points_of,
+    tree,
+)
+from model.protocol.state import Role, Status
 from model.world.geometry import right_vector, to_world
 from model.world.obstacles import Obstacle, clearance, nearest, parse_obstacles, segment_clear
 
@@ -26,11 +36,25 @@ if TYPE_CHECKING:
     from model.protocol.agents import FormationAgent
 
 MODES = ("scripted", "spatial")
+#: What a wedge balance does to where the formation is: the thesis's rule moves the heavy side
+#: forward two slots and so the leader's slot one forward and one sideways at every balance;
+#: "anchored" shifts the frame back after it, so the leader stays on the meeting point's track.
+DRIFT_RULES = ("thesis", "anchored")
 MOTION_DT = 0.25  # the motion tick: free and detouring agents move every dt time units
 TURN_LOG = math.radians(5.0)  # section 3.4: a heading change beyond 5 degrees starts a new leg
 CLEARANCE = 0.25  # distance kept from obstacles, in units of d
 TIE = 0.05  # when neither way round gets this much closer, the side is drawn at random
 SPAWN_TRIES = 1000
+#: The defaults of the thesis's scenario (11 agents); beyond 11 agents both grow as √(n/11),
+#: which keeps the free agents' density and the range-to-workspace ratio of that scenario.
+THESIS_AGENTS, THESIS_WORKSPACE, THESIS_BEACON_RANGE = 11, 20.0, 30.0
+
+
+def scale(n_agents: int | None) -> float:
+    """How much the default workspace and beacon range grow for n agents: max(1, √(n/11))."""
+    if not isinstance(n_agents, int) or n_agents <= THESIS_AGENTS:
+        return 1.0  # (None: events give the agents; a bad count is refused later, in one line)
+    return math.sqrt(n_agents / THESIS_AGENTS)
 
 
 @dataclass(frozen=True)
@@ -44,22 +68,29 @@ class SpatialParams:
     contact_range: float
     obstacles: tuple[Obstacle, ...]
     recovery_timeout: float
+    lost: str = "stay"
+    drift: str = "thesis"
 
 
 def check_spatial(
     mode: str,
     searching_velocity: float,
     beacon_period: float,
-    beacon_range: float,
-    workspace: float,
+    beacon_range: float | None,
+    workspace: float | None,
     contact_range: float,
     obstacles: Sequence[Any],
     recovery_timeout: float,
     formation_velocity: float,
+    n_agents: int | None = None,
+    lost: str = "stay",
+    drift: str | None = None,
 ) -> SpatialParams:
     """Validate the spatial keywords (also in scripted mode, where they are unused).
 
-    ``beacon_period`` comes already checked (``model.failures.check_beacons``).
+    ``beacon_period`` comes already checked (``model.failures.check_beacons``); a
+    ``beacon_range`` or ``workspace`` of None takes its default for ``n_agents`` (``scale``),
+    a ``drift`` of None the thesis's rule up to 11 agents and "anchored" beyond.
     """
     if mode not in MODES:
         raise ValueError(f"mode {mode!r}: expected one of {', '.join(MODES)}")
@@ -69,10 +100,18 @@ def check_spatial(
             f"searching_velocity {searching_velocity!r}: expected a number > "
             f"formation_velocity {formation_velocity!r} (section 4.1)"
         )
+    grow = scale(n_agents)
+    beacon_range = THESIS_BEACON_RANGE * grow if beacon_range is None else beacon_range
+    workspace = THESIS_WORKSPACE * grow if workspace is None else workspace
+    if drift is None:
+        drift = "thesis" if scale(n_agents) == 1.0 else "anchored"
     check_number(beacon_range, "beacon_range", strict=True)
     check_number(workspace, "workspace", strict=True)
     check_number(contact_range, "contact_range", strict=True)
     check_clock(check_number(recovery_timeout, "recovery_timeout", strict=True), "recovery_timeout")
+    for name, value, allowed in (("lost", lost, LOST_RULES), ("drift", drift, DRIFT_RULES)):
+        if value not in allowed:
+            raise ValueError(f"{name} {value!r}: expected one of {', '.join(allowed)}")
     return SpatialParams(
         float(searching_velocity),
         float(beacon_period),
@@ -81,6 +120,8 @@ def check_spatial(
         float(contact_range),
         parse_obstacles(obstacles),
         float(recovery_timeout),
+        lost,
+        drift,
     )
 
 
@@ -101,16 +142,6 @@ def recovery_vector(
     tv_y = sum(v * c * math.sin(beta) for beta, v, c in legs)
     mv_x, mv_y = ov_x - tv_x, ov_y - tv_y
     return (mv_x, mv_y, math.hypot(mv_x, mv_y), math.atan2(mv_y, mv_x))
-
-
-@dataclass
-class Searcher:
-    """A free agent's search: its course and the strength of the last beacon it heard."""
-
-    course: float
-    last: float | None = None
-    hearing: bool = False
-    sampled: bool = False  # a beacon round has told it whether it hears one
 
 
 @dataclass
@@ -162,6 +193,7 @@ class Spatial:
         self.blocked_leavers: set[FormationAgent] = set()  # timed out of a standing formation
         self.motion_end = 0.0  # the searchers' and detours' clock, apart from the protocol's
         self._next_beacon = 0.0
+        self.anchor = (0.0, 0.0)  # the leader's offset the frame was last anchored on
         self._check_meeting_point()
         for _ in range(n_free):
             self._spawn()
@@ -198,7 +230,13 @@ class Spatial:
 
     # --- the state the model asks about ---------------------------------------------------
     def idle(self) -> bool:
-        """No agent searching, no detour under way, no obstacle still ahead of the formation."""
+        """No agent searching, no detour under way, no obstacle still ahead of the formation.
+
+        With drift "anchored" the frame is first anchored on the leader (``_anchor``): the
+        last balances may come after the last searcher joined, when no tick runs any more.
+        """
+        if self.p.drift == "anchored":
+            self._anchor()
         return (
             not self.searchers
             and not self.detouring
@@ -248,7 +286,7 @@ class Spatial:
         model = self.model
         if not self.searchers or self.detouring or self._obstacles_ahead():
             return []
-        if any(s.hearing or not s.sampled for s in self.searchers.values()):
+        if any(s.moving or not s.sampled for s in self.searchers.values()):
             return []
         if model.formation_velocity > 0:
             h = np.array(model.heading)
@@ -289,7 +327,7 @@ class Spatial:
                 "an obstacle's clearance, and the formation does not move "
                 "(formation_velocity 0): such a slot cannot be held"
             )
-        lost = sorted(a.unique_id for a, s in self.searchers.items() if not s.hearing)
+        lost = sorted(a.unique_id for a, s in self.searchers.items() if not s.moving)
         if lost:
             return f"out_of_range: agents {lost} hear no beacon and stay where they are"
         if self.searchers:
@@ -327,7 +365,9 @@ class Spatial:
             # timeout, can start): stop ticking, so idle time costs nothing.
             self._ticker.stop()
             return
-        model.sync_positions()
+        if self.p.drift == "anchored":
+            self._anchor()
+        self._sync()
         if self.searchers and model.time + 1e-9 >= self._next_beacon:
             self._beacon_round()
         while self._next_beacon <= model.time + 1e-9:
@@ -347,20 +387,26 @@ class Spatial:
 
     def _member_points(self) -> tuple[list[FormationAgent], np.ndarray]:
         members = [a for a in self.model.members if a.SF is Status.IN_FORMATION]
-        return members, np.array([a.world_pos for a in members]).reshape(-1, 2)
+        return members, points_of(members)
 
     def _beacon_round(self) -> None:
         """Every member sends HELLO; each free agent compares the strongest with the last."""
         model = self.model
         _, points = self._member_points()
-        for agent, s in self.searchers.items():
+        order = list(self.searchers)
+        at = points_of(order)
+        _, dist = nearest_within(tree(points), points, at, self.p.beacon_range)
+        for agent, near in zip(order, dist.tolist(), strict=True):
+            s = self.searchers[agent]
             s.sampled = True
-            dist = np.hypot(*(points - agent.world_pos).T)
-            heard = dist[dist <= self.p.beacon_range]
-            if heard.size == 0:
+            if near == math.inf:
                 s.hearing, s.last = False, None  # section 4.2.2: no HELLO, no move
+                if self.p.lost == "walk":  # (or it walks on, its course turning at random)
+                    s.walking = True
+                    s.course += float(model.rng.uniform(-WALK_TURN, WALK_TURN))
                 continue
-            strength = 1.0 / (1.0 + (float(heard.min()) / model.spacing) ** 2)
+            s.walking = False
+            strength = 1.0 / (1.0 + (near / model.spacing) ** 2)
             if s.last is not None and strength <= s.last:
                 s.course += float(model.rng.uniform(0.5 * math.pi, 1.5 * math.pi))
             s.hearing, s.last = True, strength
@@ -368,46 +414,71 @@ class Spatial:
     def _search(self) -> None:
         """Free agents hearing a beacon move at sv; obstacles and other free agents deflect."""
         step = self.p.searching_velocity * MOTION_DT
-        for agent, s in self.searchers.items():
-            if not s.hearing:
-                continue
-            pos = agent.world_pos
-            u = np.array([math.cos(s.course), math.sin(s.course)])
-            normal = self._free_block(agent, pos, pos + step * u)
-            if normal is not None:
-                t = np.array([-normal[1], normal[0]])
-                t = t if t @ u >= 0 else -t
-                s.course = math.atan2(t[1], t[0])
-                u = t
-                if self._free_block(agent, pos, pos + step * u) is not None:
-                    continue
-            agent.world_pos = pos + step * u
-            agent.position = agent.world_pos
+        steps = Steps(self.searchers, self.p.obstacles, self.margin, self.p.contact_range, step)
+        self._place(steps.run())
         members, points = self._member_points()
-        for agent in list(self.searchers):
-            if not members:
+        if not members or self.model.failures.healing:
+            return
+        order = list(self.searchers)
+        at = points_of(order)
+        for row, k in contacts(tree(points), points, at, self.p.contact_range):
+            if self.model.failures.healing:
                 break
-            dist = np.hypot(*(points - agent.world_pos).T)
-            k = int(np.argmin(dist))
-            if dist[k] <= self.p.contact_range and not self.model.failures.healing:
-                self._discover(agent, members[k])
+            self._discover(order[row], members[k])
 
-    def _free_block(
-        self, agent: FormationAgent, pos: np.ndarray, nxt: np.ndarray
-    ) -> np.ndarray | None:
-        """The outward normal of what blocks a free agent's step, or None if it is clear."""
-        obstacles = self.p.obstacles
-        gap = clearance(obstacles, nxt)
-        if gap < self.margin and gap < clearance(obstacles, pos):
-            return nearest(obstacles, pos).normal(pos)
-        for other in self.searchers:
-            if other is agent:
-                continue
-            q = other.world_pos
-            now, then = math.hypot(*(pos - q)), math.hypot(*(nxt - q))
-            if then < self.p.contact_range and then < now:
-                return (pos - q) / now if now > 0 else np.array([1.0, 0.0])
-        return None
+    def _anchor(self) -> None:
+        """Drift "anchored": shift the frame so the leader's slot is the meeting point's track.
+
+        Each balance moves the leader's slot in the frame; the whole frame moves back by as
+        much, at the first tick with a leader in role and no member detouring (a detour's
+        recovery vector knows only the frame's own motion), so no agent's offset changes.
+        """
+        model = self.model
+        leader = model.leader_agent
+        if self.detouring or leader.offset is None or leader.R is not Role.LEADER:
+            return
+        dx, dy = leader.offset[0] - self.anchor[0], leader.offset[1] - self.anchor[1]
+        if dx == 0.0 and dy == 0.0:
+            return
+        model.frame.start = (
+            model.frame.start - to_world((dx, dy), (0.0, 0.0), model.heading, 1.0) * model.spacing
+        )
+        self.anchor = (leader.offset[0], leader.offset[1])
+
+    def drift(self) -> float:
+        """How far the leader is from the meeting point's track (start + fv·t·heading), in d."""
+        model = self.model
+        track = model.formation_velocity * model.time * np.array(model.heading)
+        return float(math.hypot(*(self._now_at(model.leader_agent) - track)) / model.spacing)
+
+    def _place(self, agents: list[FormationAgent]) -> None:
+        """Write these agents' world positions into Mesa's space, in one step."""
+        if not agents:
+            return
+        space = self.model.space
+        at = points_of(agents)
+        space.in_bounds(np.max(np.abs(at), axis=0))  # (grows the space to hold them all)
+        space.agent_positions[[space._agent_to_index[a] for a in agents]] = at
+
+    def _sync(self) -> None:
+        """Every agent on the frame to its current place (world and Mesa), in one vectorised
+        step: what ``FormationModel.sync_positions`` does one agent at a time."""
+        model = self.model
+        now = model.time
+        riders = [a for a in model.agents if a.offset is not None and a.detour is None]
+        if not riders:
+            return
+        offsets = np.array([a.shown_offset(now) for a in riders])
+        heads = np.array([a.heading for a in riders])
+        x, y = offsets[:, 0], offsets[:, 1]
+        hx, hy = heads[:, 0], heads[:, 1]
+        origin, d = model.frame.origin(), model.spacing
+        world = np.empty((len(riders), 2))
+        world[:, 0] = origin[0] + d * (x * hy + y * hx)  # (to_world: r = (hy, -hx))
+        world[:, 1] = origin[1] + d * (x * -hx + y * hy)
+        for agent, pos in zip(riders, world, strict=True):
+            agent.world_pos = pos
+        self._place(riders)
 
     def _discover(self, agent: FormationAgent, member: FormationAgent) -> None:
         """Contact: the free agent starts the Discovered-agent negotiation (row b)."""
