@@ -227,7 +227,9 @@ def write_report(folder: str | Path, out: str | Path) -> Path:
         raise ValueError(f"{str(folder)!r} holds no finished runs yet")
     staging = Path(tempfile.mkdtemp(prefix=".report-", dir=_nearest_existing(out)))
     try:
-        if spatial.applies(results):  # (issue 25: a spatial sweep has a report of its own)
+        # (issue 25: a spatial sweep of the thesis's protocol has a report of its own; a
+        # spatial sweep of the baselines is Table 4.1's, measured in spatial mode)
+        if spatial.applies(results) and not table41.applies(results):
             blocks = [Block("h1", spatial.TITLE), *spatial.blocks(results, staging)[1:]]
         else:
             blocks = _blocks(results, folder, staging)

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from model import FormationModel
@@ -236,6 +236,10 @@ def test_templates_refuses_a_switch_ordered_at_run_time_and_stays_at_rest():
     st.sampled_from(["constant", "uniform"]),
     st.integers(0, 2**16),
 )
+# a follower that keeps its link to the failed leader until the repair arrives was told of
+# the silence again at the next beacon instant: a second report (1 -> 2, 8 -> 16 messages)
+@example("friends", "wedge", 3, 1, "random", "constant", 0)
+@example("assigned", "wedge", 4, 1, "random", "constant", 0)
 def test_a_failure_heals_to_a_valid_formation_at_its_cost(
     protocol, shape, n, failures, target, latency_model, seed
 ):

@@ -110,6 +110,9 @@ class Failures:
         self._notices: list[tuple[float, FormationAgent, tuple[str, int]]] = []
         self._check_scheduled = math.inf
         self._watch_at = math.inf
+        # (listener, gone) -> whether the listener linked to the gone one on its left and on
+        # its right when it noticed it: a link made since is a bridge that must notice again
+        self._noticed_links: dict[tuple[int, int], tuple[bool, bool]] = {}
         self._told: dict[int, set[int]] = {}  # a leaver's id -> the neighbours its Leave tells
         self.touched: set[FormationAgent] = set()  # mail receivers since the last look (heals)
         model.ledger.on_dissolve.append(self._dissolved)
@@ -148,6 +151,12 @@ class Failures:
         """A leaver's id -> the neighbours its Leave tells (a copy)."""
         return {k: set(v) for k, v in self._told.items()}
 
+    @property
+    def noticed_links(self) -> dict[tuple[int, int], tuple[bool, bool]]:
+        """(listener, gone) -> its links to the gone one, left and right, when it noticed (a
+        copy)."""
+        return dict(self._noticed_links)
+
     def schedule_state(self) -> dict[str, Any]:
         """What the explorer saves besides the public account: open heals, timers, notices."""
         return {
@@ -157,6 +166,7 @@ class Failures:
             "watch": self._watch_at,
             "told": self.told,
             "touched": set(self.touched),
+            "noticed_links": self.noticed_links,
         }
 
     def restore_schedule_state(self, state: dict[str, Any]) -> None:
@@ -167,6 +177,7 @@ class Failures:
         self._watch_at = state["watch"]
         self._told = {k: set(v) for k, v in state["told"].items()}
         self.touched = set(state["touched"])
+        self._noticed_links = dict(state["noticed_links"])
 
     def stale(self) -> list[tuple[FormationAgent, FormationAgent]]:
         """Agents relying on a failed (past its deadline) or dissolved agent, with it."""
@@ -411,6 +422,10 @@ class Failures:
             payload = heard.copy()
             payload.clean = heard.clean and self._link_clean(gone, listener)
         listener.dead.add(gone.unique_id)
+        self._noticed_links[listener.unique_id, gone.unique_id] = (
+            listener.left_n is gone,
+            listener.right_n is gone,
+        )
         self.model.controller.deliver(Message(Signal.SILENCE, gone, listener, cause, payload))
 
     # --- the watch: beacons that name a gone or dissolved agent ------------------------------
@@ -428,7 +443,7 @@ class Failures:
                 uid = other.unique_id
                 known = uid in agent.dead
                 if uid in noticed or (
-                    known and other is not agent.awaits and not _bridged_to(agent, other)
+                    known and other is not agent.awaits and not self._bridged_to(agent, other)
                 ):
                     continue  # (taken for gone already; but what it awaits from it never comes,
                     # and a neighbour it has linked to since, bridging past another gone one,
@@ -439,6 +454,15 @@ class Failures:
                     found.append((agent, other))
                     break
         return found
+
+    def _bridged_to(self, agent: FormationAgent, other: FormationAgent) -> bool:
+        """The agent, awaiting nothing, links to this gone one on a side it did not when it
+        noticed it: it relinked since (a bridge past a second gone member) and will miss its
+        beacons. (A protocol that keeps the link until its repair arrives is not re-told.)"""
+        if agent.awaits is not None:
+            return False
+        left, right = self._noticed_links.get((agent.unique_id, other.unique_id), (False, False))
+        return (other is agent.left_n and not left) or (other is agent.right_n and not right)
 
     def _watch(self) -> None:
         """Schedule the next beacon instant if an agent relies on a lost one or must rejoin."""
@@ -655,12 +679,6 @@ def _relied_on(agent: FormationAgent) -> tuple[FormationAgent, ...]:
     if agent.SF is Status.FREE:
         others.append(agent.meeting)
     return tuple(o for o in others if o is not None)
-
-
-def _bridged_to(agent: FormationAgent, other: FormationAgent) -> bool:
-    """The agent links to this gone one as a neighbour while awaiting nothing: it relinked to
-    it after its notice (a bridge past a second gone member) and will miss its beacons."""
-    return agent.awaits is None and (other is agent.left_n or other is agent.right_n)
 
 
 def _refers(agent: FormationAgent, other: FormationAgent) -> bool:

@@ -455,10 +455,7 @@ class Spatial:
         """Write these agents' world positions into Mesa's space, in one step."""
         if not agents:
             return
-        space = self.model.space
-        at = points_of(agents)
-        space.in_bounds(np.max(np.abs(at), axis=0))  # (grows the space to hold them all)
-        space.agent_positions[[space._agent_to_index[a] for a in agents]] = at
+        self.model.space.place(agents, points_of(agents))
 
     def _sync(self) -> None:
         """Every agent on the frame to its current place (world and Mesa), in one vectorised

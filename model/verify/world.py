@@ -526,6 +526,7 @@ class World:
             rel(f.timers[0]),
             rel(f.timers[1]),
             sorted((label[k], sorted(label[u] for u in v)) for k, v in f.told.items()),
+            sorted((label[a], label[g], links) for (a, g), links in f.noticed_links.items()),
             ages,
         )
 

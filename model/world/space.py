@@ -12,6 +12,7 @@ import math
 from random import Random
 
 import numpy as np
+from mesa import Agent
 from mesa.experimental.continuous_space import ContinuousSpace
 from numpy.typing import ArrayLike
 
@@ -40,3 +41,8 @@ class FormationSpace(ContinuousSpace):
         self.size = self.dimensions[:, 1] - self.dimensions[:, 0]
         self.center = np.zeros(2)
         return True
+
+    def place(self, agents: list[Agent], points: np.ndarray) -> None:
+        """Put these agents at these points (one row each) in one vectorised step."""
+        self.in_bounds(np.max(np.abs(points), axis=0))  # (grows the space to hold them all)
+        self.agent_positions[[self._agent_to_index[a] for a in agents]] = points
