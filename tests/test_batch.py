@@ -50,7 +50,7 @@ arrival_interval = 1.0
 """
 
 
-def batch(*args: str, **kw) -> subprocess.CompletedProcess:
+def batch_cli(*args: str, **kw) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "batch", *args],
         cwd=ROOT,
@@ -133,7 +133,7 @@ def test_bad_sweep_files_are_rejected_with_one_line_and_nothing_written(tmp_path
     path = tmp_path / "bad.toml"
     path.write_text(text)
     out = tmp_path / "results"
-    proc = batch("run", str(path), "--out", str(out), "--no-progress")
+    proc = batch_cli("run", str(path), "--out", str(out), "--no-progress")
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and named in lines[0], proc.stderr
@@ -150,7 +150,7 @@ def test_every_shipped_sweep_is_valid():
 
 def test_smoke_sweep_end_to_end_from_the_command_line(tmp_path):
     out = tmp_path / "smoke"
-    proc = batch("run", "smoke", "--out", str(out), "--workers", "2", "--no-progress")
+    proc = batch_cli("run", "smoke", "--out", str(out), "--workers", "2", "--no-progress")
     assert proc.returncode == 0, proc.stderr
     sweep = load_sweep(SHIPPED / "smoke.toml")
     runs, joins = read_table(out, "runs"), read_table(out, "joins")
@@ -161,9 +161,9 @@ def test_smoke_sweep_end_to_end_from_the_command_line(tmp_path):
     assert (out / "sweep.toml").read_text() == (SHIPPED / "smoke.toml").read_text()
     assert set(runs["switches"]) == {"", "column@40"}, "the switch script as the sweep gives it"
     assert (runs["switches_done"] == (runs["switches"] != "")).all()
-    status = batch("status", str(out))
+    status = batch_cli("status", str(out))
     assert f"{len(sweep)} done, 0 failed, 0 left" in status.stdout
-    listing = batch("list")
+    listing = batch_cli("list")
     assert "smoke" in listing.stdout and "default" in listing.stdout
 
 
@@ -179,7 +179,7 @@ def test_a_folder_with_another_sweep_is_refused(tmp_path):
     run_sweep(parse_sweep(SMALL), tmp_path / "r", progress=False)
     other = tmp_path / "other.toml"
     other.write_text(SMALL.replace("[0, 1]", "[5]"))
-    proc = batch("run", str(other), "--out", str(tmp_path / "r"), "--no-progress")
+    proc = batch_cli("run", str(other), "--out", str(tmp_path / "r"), "--no-progress")
     assert proc.returncode == 2 and "different sweep" in proc.stderr
 
 
@@ -228,7 +228,7 @@ def test_resume_after_kill_9_gives_the_uninterrupted_result(tmp_path):
     done_before, _ = ResultStore(killed).written_keys()
     total = len(parse_sweep(SLOW))
     assert 0 < len(done_before) < total, "the kill must land half way"
-    resumed = batch("run", str(path), "--out", str(killed), "--resume", "--no-progress")
+    resumed = batch_cli("run", str(path), "--out", str(killed), "--resume", "--no-progress")
     assert resumed.returncode == 0, resumed.stderr
     whole = tmp_path / "whole"
     run_sweep(parse_sweep(SLOW), whole, workers=2, progress=False)
@@ -250,7 +250,9 @@ def test_local_processes_and_a_dask_local_cluster_give_identical_results(tmp_pat
 def test_a_run_that_fails_is_recorded_and_the_sweep_goes_on(tmp_path):
     path = tmp_path / "limit.toml"
     path.write_text("time_limit = 0.000001\n" + SMALL)
-    proc = batch("run", str(path), "--out", str(tmp_path / "r"), "--workers", "1", "--no-progress")
+    proc = batch_cli(
+        "run", str(path), "--out", str(tmp_path / "r"), "--workers", "1", "--no-progress"
+    )
     assert proc.returncode == 1
     errors = read_table(tmp_path / "r", "errors")
     runs = read_table(tmp_path / "r", "runs")
@@ -337,7 +339,7 @@ def test_the_progress_bar_moves_by_expected_cost_not_by_run_count(tmp_path):
     # one run of 250 agents (about half a second) and three small ones
     path.write_text(SMALL.replace("[3, 5]", "[250, 100, 30, 10]").replace("[0, 1]", "1"))
     path.write_text(path.read_text().replace('["wedge", "column"]', '"wedge"'))
-    proc = batch("run", str(path), "--out", str(tmp_path / "r"), "--workers", "1")
+    proc = batch_cli("run", str(path), "--out", str(tmp_path / "r"), "--workers", "1")
     assert proc.returncode == 0, proc.stderr
     shown = [
         (int(pct), int(done), int(of))
@@ -368,14 +370,14 @@ def assert_one_line_exit_2_nothing_written(proc, out: Path, named: str) -> None:
 def test_a_scheduler_nobody_listens_at_is_one_line_exit_2_and_nothing_written(tmp_path):
     out = tmp_path / "r"
     address = f"tcp://127.0.0.1:{closed_port()}"
-    proc = batch("run", "smoke", "--out", str(out), "--scheduler", address)
+    proc = batch_cli("run", "smoke", "--out", str(out), "--scheduler", address)
     assert_one_line_exit_2_nothing_written(proc, out, address)
     assert "Connection refused" in proc.stderr, "refused at once, not after a timeout"
 
 
 def test_a_scheduler_address_that_is_no_address_is_one_line_exit_2(tmp_path):
     out = tmp_path / "r"
-    proc = batch("run", "smoke", "--out", str(out), "--scheduler", "localhost")
+    proc = batch_cli("run", "smoke", "--out", str(out), "--scheduler", "localhost")
     assert_one_line_exit_2_nothing_written(proc, out, "'localhost'")
     assert "tcp://host:8786" in proc.stderr
 
@@ -397,7 +399,7 @@ def test_a_port_that_answers_but_is_no_dask_scheduler_is_one_line_exit_2(tmp_pat
     threading.Thread(target=serve, daemon=True).start()
     out = tmp_path / "r"
     address = f"tcp://127.0.0.1:{server.getsockname()[1]}"
-    proc = batch("run", "smoke", "--out", str(out), "--scheduler", address)
+    proc = batch_cli("run", "smoke", "--out", str(out), "--scheduler", address)
     server.close()
     assert_one_line_exit_2_nothing_written(proc, out, "not a Dask scheduler")
 
@@ -411,7 +413,7 @@ def test_an_existing_scheduler_runs_the_sweep_with_the_same_results(tmp_path):
     with LocalCluster(
         n_workers=1, processes=False, protocol="tcp", dashboard_address=None
     ) as cluster:
-        proc = batch(
+        proc = batch_cli(
             "run", str(path), "--out", str(tmp_path / "dask"), "--scheduler",
             cluster.scheduler_address, "--no-progress",
         )  # fmt: skip
@@ -423,7 +425,7 @@ def test_an_existing_scheduler_runs_the_sweep_with_the_same_results(tmp_path):
 
 def test_a_misspelt_sweep_name_lists_the_shipped_sweeps(tmp_path):
     out = tmp_path / "r"
-    proc = batch("run", "smok", "--out", str(out))
+    proc = batch_cli("run", "smok", "--out", str(out))
     assert_one_line_exit_2_nothing_written(proc, out, "'smok'")
     line = proc.stderr.strip()
     assert "did you mean 'smoke'?" in line
@@ -433,7 +435,7 @@ def test_a_misspelt_sweep_name_lists_the_shipped_sweeps(tmp_path):
 def test_an_unknown_parameter_lists_each_allowed_key_once(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text("[parameters]\nn_agent = 3\n")
-    proc = batch("run", str(path), "--out", str(tmp_path / "r"))
+    proc = batch_cli("run", str(path), "--out", str(tmp_path / "r"))
     allowed = proc.stderr.strip().split("allowed: ")[1].split(", ")
     assert len(allowed) == len(set(allowed)) and {"n_agents", "beacon_period"} <= set(allowed)
 
@@ -444,7 +446,7 @@ def test_the_runs_table_keeps_the_switch_script_and_counts_the_switches_apart(tm
         'seeds = 1\n[parameters]\nn_agents = 5\nformation = "column"\narrival = "leader"\n'
         'switches = [[], ["line@30", "wedge@60"]]\nfailures = 1\n'
     )
-    proc = batch("run", str(path), "--out", str(tmp_path / "r"), "--no-progress")
+    proc = batch_cli("run", str(path), "--out", str(tmp_path / "r"), "--no-progress")
     assert proc.returncode == 0, proc.stderr
     runs = read_table(tmp_path / "r", "runs").set_index("switches")
     assert sorted(runs.index) == ["", "line@30,wedge@60"]
@@ -481,7 +483,7 @@ def test_results_folders_are_left_out_by_git(tmp_path):
     repo = tmp_path / "repo"
     repo.mkdir()
     subprocess.run(["git", "init", "-q", str(repo)], check=True)
-    proc = batch("run", "smoke", "--out", str(repo / "my-results"), "--no-progress")
+    proc = batch_cli("run", "smoke", "--out", str(repo / "my-results"), "--no-progress")
     assert proc.returncode == 0, proc.stderr
     status = subprocess.run(
         ["git", "status", "--porcelain", "--untracked-files=all"],
