@@ -25,6 +25,7 @@ from urllib.parse import urlsplit
 import numpy as np
 import pytest
 from helpers import CHROMIUM, CHROMIUM_FLAGS, OUTPUT
+from matplotlib.collections import LineCollection
 from mesa.experimental.scenarios import Scenario
 from scipy import ndimage
 
@@ -307,7 +308,8 @@ def test_markers_scale_with_n_so_that_n_200_stays_readable():
         assert bool(diameter >= spacing) == overlap
         if overlap:  # the floor: an edgeless band of each role's colour
             assert area == MARKER_MIN
-            assert all(lw == 0 for c in ax.collections for lw in c.get_linewidths())
+            markers = [c for c in ax.collections if not isinstance(c, LineCollection)]
+            assert all(lw == 0 for c in markers for lw in c.get_linewidths())
     right, left = follower_pixels(fig)
     assert right > 300 and left > 300, "at N = 200 both arms show their colours"
 

@@ -7,13 +7,21 @@ from typing import Any
 
 import solara
 from matplotlib.axes import Axes
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
 from model.io.app_session import ViewModel, ViewSession
-from model.io.draw import ROLE_COLOURS, ROLE_LABELS, draw_formation
+from model.io.draw import (
+    EDGE_WIDTH,
+    LINK_WIDTH,
+    MARKER_AREA,
+    ROLE_COLOURS,
+    ROLE_LABELS,
+    draw_formation,
+)
 
 MESSAGE_COLOUR = "#CC3311"
-MARKER_MAX = 110.0  # draw.py's marker area (points squared), used while agents are few
+MARKER_MAX = MARKER_AREA  # draw.py's marker area (points squared), used while agents are few
 MARKER_MIN = 9.0  # the floor: at large N markers overlap into a band of their colour
 PLOT_INTERVAL = 1.0  # seconds: the live plot is the slowest part of a frame
 MARKER_FRACTION = 0.7  # a marker's diameter, as a fraction of the spacing d on screen
@@ -41,12 +49,14 @@ def fit_markers(ax: Axes) -> float:
     area = min(MARKER_MAX, max(MARKER_MIN, (MARKER_FRACTION * points_per_d) ** 2))
     diameter = area**0.5
     # markers that must overlap (the floor) lose their edges, which would hide the colours
-    edge = min(0.8, 0.08 * diameter) if diameter < points_per_d else 0.0
+    edge = min(EDGE_WIDTH, 0.08 * diameter) if diameter < points_per_d else 0.0
+    link = min(LINK_WIDTH, 0.15 * diameter)
     for collection in ax.collections:
+        if isinstance(collection, LineCollection):  # the neighbour links
+            collection.set_linewidths([link])
+            continue
         collection.set_sizes([area if collection.get_label() != "message" else area / 4])
         collection.set_linewidths([edge])
-    for line in ax.lines:  # the neighbour links
-        line.set_linewidth(min(1.2, 0.15 * diameter))
     return area
 
 

@@ -12,7 +12,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Rectangle
@@ -25,6 +27,11 @@ ROLE_COLOURS = {
     "free": "#9E9E9E",
 }
 OBSTACLE_COLOUR = "#D9CBB0"
+ROLE_ORDER = {role: i for i, role in enumerate(ROLE_COLOURS)}
+LINK_COLOUR = "#555555"
+LINK_WIDTH = 1.2  # points, while agents are few (the view thins links at large N)
+MARKER_AREA = 110.0  # points squared, while agents are few (the view shrinks it at large N)
+EDGE_WIDTH = 0.8
 ROLE_LABELS = {
     "leader": "leader",
     "right_follower": "right follower",
@@ -34,29 +41,39 @@ ROLE_LABELS = {
 
 
 def draw_formation(ax: Axes, snapshot: dict[str, Any], title: str | None = None) -> None:
-    """Draw one snapshot on an axes, in world coordinates in units of the spacing d."""
+    """Draw one snapshot on an axes, in world coordinates in units of the spacing d.
+
+    The agents are one scatter (a face and an edge colour per agent, the roles stacked in
+    ROLE_COLOURS order as before) and the neighbour links one LineCollection, so a picture
+    costs two artists at any N (one ``ax.plot`` per link took 0.5 s at N = 1,000).
+    """
     d = snapshot["spacing"]
-    agents = {a["id"]: a for a in snapshot["agents"]}
-    for a in agents.values():
-        right = agents.get(a["right"]) if a["right"] is not None else None
-        if right is not None:
-            xs = [a["pos"][0] / d, right["pos"][0] / d]
-            ys = [a["pos"][1] / d, right["pos"][1] / d]
-            ax.plot(xs, ys, color="#555555", lw=1.2, zorder=1)
-    for role, colour in ROLE_COLOURS.items():
-        pts = [a["pos"] for a in agents.values() if a["role"] == role]
-        if pts:
-            ax.scatter(
-                [p[0] / d for p in pts],
-                [p[1] / d for p in pts],
-                s=110,
-                c=colour,
-                edgecolors="white" if role == "leader" else "black",
-                linewidths=0.8,
-                zorder=3,
-            )
+    agents = [a for a in snapshot["agents"] if a["role"] in ROLE_COLOURS]
+    agents.sort(key=lambda a: ROLE_ORDER[a["role"]])  # later roles on top, as before
+    where = {a["id"]: a["pos"] for a in snapshot["agents"]}
+    if agents:
+        xy = np.array([a["pos"] for a in agents], dtype=float) / d
+        ax.scatter(
+            xy[:, 0],
+            xy[:, 1],
+            s=MARKER_AREA,
+            c=[ROLE_COLOURS[a["role"]] for a in agents],
+            edgecolors=["white" if a["role"] == "leader" else "black" for a in agents],
+            linewidths=EDGE_WIDTH,
+            zorder=3,
+        )
+    links = [
+        (a["pos"], where[a["right"]])
+        for a in snapshot["agents"]
+        if a["right"] is not None and a["right"] in where
+    ]
+    if links:  # added after the agents: ax.collections[0] stays the agents
+        segments = np.array(links, dtype=float) / d
+        ax.add_collection(
+            LineCollection(segments, colors=LINK_COLOUR, linewidths=LINK_WIDTH, zorder=1)
+        )
     draw_obstacles(ax, snapshot.get("obstacles", ()), d)
-    leaders = [a for a in agents.values() if a["role"] == "leader"]
+    leaders = [a for a in agents if a["role"] == "leader"]
     if leaders:
         lx, ly = leaders[0]["pos"][0] / d, leaders[0]["pos"][1] / d
         hx, hy = snapshot["heading"]
@@ -102,7 +119,7 @@ def legend_handles() -> list[Line2D]:
         )
         for r, c in ROLE_COLOURS.items()
     ]
-    handles.append(Line2D([], [], color="#555555", lw=1.2, label="neighbour link"))
+    handles.append(Line2D([], [], color=LINK_COLOUR, lw=LINK_WIDTH, label="neighbour link"))
     handles.append(Line2D([], [], color="#CC3311", lw=2, label="heading"))
     return handles
 
