@@ -13,7 +13,7 @@ from model.modes.spatial import MODES
 
 #: The model's parameters a user sets before Reset, in Mesa's model_params convention.
 MODEL_PARAMS: dict[str, Slider | dict[str, Any]] = {
-    "n_agents": Slider("agents N", 11, 1, 200, 1),
+    "n_agents": Slider("agents N", 11, 1, 1000, 1),
     "formation": {
         "type": "Select",
         "value": "wedge",
