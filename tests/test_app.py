@@ -25,7 +25,8 @@ from urllib.parse import urlsplit
 import numpy as np
 import pytest
 from helpers import CHROMIUM, CHROMIUM_FLAGS, OUTPUT
-from matplotlib.collections import LineCollection
+from matplotlib.collections import LineCollection, PathCollection
+from matplotlib.colors import to_hex
 from mesa.experimental.scenarios import Scenario
 from scipy import ndimage
 
@@ -250,6 +251,57 @@ def test_a_user_resets_runs_adds_an_agent_and_switches(server):
     assert trouble == [], f"the server's log ({log_path}): {trouble}"
 
 
+SPATIAL_N = 300
+REST_DEADLINE = 180.0  # seconds; N = 300 goes to rest in about 10 s here
+
+
+@needs_chromium
+def test_a_spatial_run_of_300_agents_goes_to_rest_with_every_agent_a_member(server):
+    """Spatial mode at N = 300: Reset, ▶ go at speed 20, at rest with all 300 agents joined."""
+    from playwright.sync_api import expect, sync_playwright
+
+    url, log_path = server
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_FLAGS)
+        a = Watched(browser, url)
+        a.choose("mode", "spatial")
+        a.set_slider("agents N", SPATIAL_N - 11)
+        expect(a.page.get_by_text(f"agents N: {SPATIAL_N}", exact=True)).to_be_visible()
+        a.press("Reset")
+        expect(a.monitor("time")).to_have_text("0")
+        assert a.read("members") == "1" and a.read("state") == "running"
+        a.set_slider("speed", 19)
+        expect(a.page.get_by_text("speed (time units per frame): 20")).to_be_visible()
+        a.press("▶ go")
+        deadline = time.monotonic() + REST_DEADLINE
+        frames = set()  # the model times the page showed on its way to rest
+        while (state := a.read("state")) != "at rest":
+            frames.add(a.read("time"))
+            assert state == "running", f"the run ended {state} with {a.read('members')} members"
+            assert time.monotonic() < deadline, (
+                f"not at rest after {REST_DEADLINE:g} s: t = {a.read('time')}, "
+                f"{a.read('members')} of {SPATIAL_N} members"
+            )
+            a.page.wait_for_timeout(200)
+        assert a.read("members") == str(SPATIAL_N)
+        assert a.read("formation") == "wedge"
+        assert len(frames) > 3, "the picture was redrawn on the way, not only at rest"
+        assert a.page.locator(".formation-picture img").count() == 1
+        png = a.picture()
+        assert discs(png, "free") == 0, "no agent is drawn as free (grey) at rest"
+        right, left = (int(colour_mask(png, r).sum()) for r in ("right_follower", "left_follower"))
+        assert right > 300 and left > 300, "both arms are drawn in their colours"
+        a.shot("app-spatial-n300-at-rest.png")
+        body = a.page.inner_text("body")
+        foreign, errors = a.foreign_requests(url), a.errors
+        browser.close()
+    assert "Traceback" not in body
+    assert foreign == [], f"requests to other hosts: {foreign}"
+    assert errors == [], f"browser errors: {errors}"
+    trouble = [line for line in log_path.read_text().splitlines() if SERVER_TROUBLE.search(line)]
+    assert trouble == [], f"the server's log ({log_path}): {trouble}"
+
+
 def at_rest(**params) -> ViewModel:
     model = ViewModel(**params)
     model.run_to_rest()
@@ -312,6 +364,26 @@ def test_markers_scale_with_n_so_that_n_200_stays_readable():
             assert all(lw == 0 for c in markers for lw in c.get_linewidths())
     right, left = follower_pixels(fig)
     assert right > 300 and left > 300, "at N = 200 both arms show their colours"
+
+
+def test_agents_are_one_scatter_and_links_one_line_collection_at_any_n():
+    for n in (5, 300):
+        model = at_rest(n_agents=n, arrival_interval=0, rng=0)
+        ax = formation_figure(model).axes[0]
+        links = [c for c in ax.collections if isinstance(c, LineCollection)]
+        agents = [c for c in ax.collections if isinstance(c, PathCollection)]
+        assert len(links) == len(agents) == 1 and len(ax.collections) == 2
+        assert len(ax.lines) <= 1, "no Line2D per link (only the heading's invisible point)"
+        assert len(agents[0].get_offsets()) == n
+        assert len(links[0].get_segments()) == n - 1, "a chain of n members has n - 1 links"
+        faces, edges = agents[0].get_facecolors(), agents[0].get_edgecolors()
+        assert len(faces) == len(edges) == n
+        assert to_hex(faces[0]) == ROLE_COLOURS["leader"] and to_hex(edges[0]) == "#ffffff"
+        assert {to_hex(f) for f in faces[1:]} == {
+            ROLE_COLOURS["right_follower"].lower(),
+            ROLE_COLOURS["left_follower"].lower(),
+        }
+        assert {to_hex(e) for e in edges[1:]} == {"#000000"}
 
 
 def test_the_live_plot_runs_on_model_time():
