@@ -5,7 +5,8 @@ Three figures, each of a spatial wedge (seed 0):
   (half the agents members, messages in flight) and at rest, median of 5;
 - frames a second of the view's own frame loop driven without a browser (the runner of
   model/io/app.py: one time unit per frame at speed 1, the formation picture each frame, the
-  live plot at most once per PLOT_INTERVAL, FRAME_INTERVAL between frames), and where it goes;
+  live plot at most once per PLOT_INTERVAL, FRAME_INTERVAL between frames), and where it goes,
+  from the start and from 80% of the agents members (the picture's worst case);
 - frames a second in headless Chromium (``browser``): ``./scripts/app`` started on a free
   port, mode spatial, N set with the slider, Reset, ▶ go at speed 1; the time monitor read
   10 s apart gives the frames shown (one time unit each).
@@ -77,9 +78,14 @@ def figure_times(n: int) -> None:
         )
 
 
-def frame_rate(n: int, seconds: float) -> None:
-    """Print the frames a second of the view's frame loop at n, driven without a browser."""
+def frame_rate(n: int, seconds: float, members: float = 0.0) -> None:
+    """Print the frames a second of the view's frame loop at n, without a browser.
+
+    With ``members`` > 0 the run first steps (undrawn) until that share of n are members.
+    """
     session = ViewSession({"n_agents": n, "mode": "spatial", "formation": "wedge", "rng": 0})
+    while session.read(lambda m: m.running and len(m.members) < members * n):
+        session.step()
     parts = {"advance": 0.0, "formation": 0.0, "live plot": 0.0, "pause": 0.0}
     frames, last_plot = 0, -PLOT_INTERVAL
     start = time.perf_counter()
@@ -102,7 +108,8 @@ def frame_rate(n: int, seconds: float) -> None:
     wall = time.perf_counter() - start
     shares = ", ".join(f"{k} {v / frames * 1000:.0f} ms" for k, v in parts.items())
     print(
-        f"  N={n:>5,}: {frames / wall:.2f} frames/s over {wall:.0f} s "
+        f"  N={n:>5,} {'from the start' if members == 0 else f'from {members:.0%} members'}: "
+        f"{frames / wall:.2f} frames/s over {wall:.0f} s "
         f"(members {session.read(lambda m: len(m.members))}); per frame: {shares}"
     )
 
@@ -202,7 +209,8 @@ def main() -> None:
         figure_times(n)
     print("## the view's frame loop without a browser (speed 1, spatial wedge, seed 0)")
     for n in sizes:
-        frame_rate(n, 5.0 if quick else 15.0)
+        for members in (0.0, 0.8):
+            frame_rate(n, 5.0 if quick else 10.0, members)
     if "browser" in args:
         print("## frames a second in headless Chromium (speed 1, spatial wedge, seed 0)")
         for n in [int(a) for a in args if a.isdigit()] or [500]:
