@@ -12,6 +12,10 @@ from model.modes.script import ARRIVAL_POLICIES, FORMATIONS
 from model.modes.spatial import MODES
 
 #: The model's parameters a user sets before Reset, in Mesa's model_params convention.
+#: N goes to 1,000 in both modes (benchmarks/view.py: about 3 frames a second at N = 500 and
+#: 1,000 in spatial mode). Scripted, N agents arrive one per arrival interval: at N = 1,000 and
+#: interval 20 the run lasts about 21,000 time units, hours of ▶ go at speed 1, while go until
+#: at rest gets there in a few seconds.
 MODEL_PARAMS: dict[str, Slider | dict[str, Any]] = {
     "n_agents": Slider("agents N", 11, 1, 1000, 1),
     "formation": {
