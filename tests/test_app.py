@@ -1,12 +1,13 @@
 """The browser view, started as the README says and driven in a real headless Chromium.
 
-(Below the browser test: the view's model under Mesa's own SolaraViz reset, the markers'
-size at large N, and the live plot's time axis.)
+(Below the browser tests: the view's model under Mesa's own SolaraViz reset, the markers'
+size at large N, the picture's two artists at any N, and the live plot's time axis.)
 
 A user sets N and the formation, presses Reset, steps, goes until at rest, adds an agent and
 watches it join, orders a switch, and reads the monitors. The test does the same, reads what
 the page shows, and fails on any browser console error, any request to another host, and any
-traceback in the page or in the server's log. Screenshots are kept in ``test-output/``.
+traceback in the page or in the server's log. A second browser test drives spatial mode at
+N = 300 to rest (issue 25), within a deadline. Screenshots are kept in ``test-output/``.
 """
 
 from __future__ import annotations
