@@ -7,17 +7,18 @@ out, and ``pytest -m browser`` (or any tier's name) runs one tier alone.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from fnmatch import fnmatchcase
 
 import pytest
 
 #: The slow tiers: marker -> (what its tests need or do, the tests it holds as patterns of
-#: ``file::test`` names, parameters included). ``tests/test_tiers.py`` checks each pattern
-#: still names a test.
+#: ``file::test`` names, parameters included, or ``fixture:NAME`` for every test using that
+#: fixture). ``tests/test_tiers.py`` checks each pattern still names a test.
 SLOW_TIERS: dict[str, tuple[str, tuple[str, ...]]] = {
     "browser": (
         "drives the view in headless Chromium",
-        ("test_app.py::test_a_user_*",),
+        ("fixture:server",),
     ),
     "notebook": (
         "executes the notebooks (nbconvert, JupyterLab) or imports the plotting stack afresh",
@@ -34,12 +35,13 @@ SLOW_TIERS: dict[str, tuple[str, tuple[str, ...]]] = {
     "end_to_end": (
         "runs a shipped command or sweep end to end, in subprocesses",
         (
-            "test_analysis.py::test_the_report_command_*",
+            "fixture:results_folder",
             "test_batch.py::test_smoke_sweep_end_to_end_*",
             "test_batch.py::test_resume_after_kill_9_*",
             "test_batch.py::test_ctrl_c_*",
             "test_batch.py::test_results_folders_are_left_out_by_git",
             "test_baselines.py::test_the_measured_table_is_the_runs_means",
+            "test_table41_spatial.py::test_the_whole_report_is_written_*",
         ),
     ),
     "long": (
@@ -52,8 +54,8 @@ SLOW_TIERS: dict[str, tuple[str, tuple[str, ...]]] = {
 }
 
 
-#: Every test collected in this session, before --quick leaves any out (node ids).
-COLLECTED = pytest.StashKey[list[str]]()
+#: Every test collected in this session, before --quick leaves any out: (node id, fixtures).
+COLLECTED = pytest.StashKey[list[tuple[str, tuple[str, ...]]]]()
 
 
 #: A test that calls one of these starts a new Python process (about 2 s each, the imports):
@@ -62,14 +64,25 @@ LAUNCHERS = frozenset({"run_cli", "batch_cli", "subprocess"})
 COMMANDS = "commands"
 
 
-def tier_of(nodeid: str, calls: frozenset[str] | set[str] = frozenset()) -> str | None:
-    """The slow tier of a test (its node id under tests/, the names its code uses), or None:
+def matches(pattern: str, nodeid: str, fixtures: Iterable[str] = ()) -> bool:
+    """Whether a tier's pattern names this test (its node id, the fixtures it uses)."""
+    if pattern.startswith("fixture:"):
+        return pattern.removeprefix("fixture:") in fixtures
+    return fnmatchcase(nodeid.removeprefix("tests/"), pattern)
+
+
+def tier_of(nodeid: str, calls: Iterable[str] = (), fixtures: Iterable[str] = ()) -> str | None:
+    """The slow tier of a test (its node id, the names its code uses, its fixtures), or None:
     the fast tier."""
-    name = nodeid.removeprefix("tests/")
+    fixtures = tuple(fixtures)
     for tier, (_, patterns) in SLOW_TIERS.items():
-        if any(fnmatchcase(name, pattern) for pattern in patterns):
+        if any(matches(pattern, nodeid, fixtures) for pattern in patterns):
             return tier
     return COMMANDS if LAUNCHERS & set(calls) else None
+
+
+def _fixtures(item: pytest.Item) -> list[str]:
+    return list(getattr(item, "fixturenames", ()))
 
 
 def _calls(item: pytest.Item) -> frozenset[str]:
@@ -95,10 +108,10 @@ def pytest_configure(config: pytest.Config) -> None:
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    config.stash[COLLECTED] = [item.nodeid for item in items]
+    config.stash[COLLECTED] = [(item.nodeid, tuple(_fixtures(item))) for item in items]
     quick, kept, left = config.getoption("--quick"), [], []
     for item in items:
-        tier = tier_of(item.nodeid, _calls(item))
+        tier = tier_of(item.nodeid, _calls(item), _fixtures(item))
         if tier is not None:
             item.add_marker(tier)
         (left if quick and tier is not None else kept).append(item)

@@ -4,27 +4,26 @@ from __future__ import annotations
 
 import subprocess
 import sys
-from fnmatch import fnmatchcase
 from pathlib import Path
 
-from conftest import COLLECTED, SLOW_TIERS, tier_of
+from conftest import COLLECTED, SLOW_TIERS, matches, tier_of
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_every_slow_tier_pattern_names_a_collected_test(request):
-    names = [nodeid.removeprefix("tests/") for nodeid in request.config.stash[COLLECTED]]
-    files = {name.split("::")[0] for name in names}
+    collected = request.config.stash[COLLECTED]
+    files = {nodeid.removeprefix("tests/").split("::")[0] for nodeid, _ in collected}
     for tier, (_, patterns) in SLOW_TIERS.items():
         for pattern in patterns:
-            if pattern.split("::")[0] in files:  # (a run of a few files sees only those)
-                assert any(fnmatchcase(n, pattern) for n in names), f"{tier}: {pattern}"
+            if pattern.startswith("fixture:") and len(files) < 10:
+                continue  # (a run of a few files may hold no test using the fixture)
+            if pattern.startswith("fixture:") or pattern.split("::")[0] in files:
+                assert any(matches(pattern, n, f) for n, f in collected), f"{tier}: {pattern}"
 
 
 def test_a_test_is_in_one_tier_or_the_fast_one():
-    assert tier_of("tests/test_app.py::test_a_user_resets_runs_adds_an_agent_and_switches") == (
-        "browser"
-    )
+    assert tier_of("tests/test_app.py::test_a_user_resets", fixtures=["server"]) == "browser"
     assert tier_of("tests/test_verify.py::test_the_sweeps_are_named") == "exploration"
     assert tier_of("tests/test_tiers.py::test_a_test_is_in_one_tier_or_the_fast_one") is None
     assert tier_of("tests/test_cli.py::test_x", {"run_cli", "len"}) == "commands"
