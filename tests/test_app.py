@@ -16,7 +16,6 @@ import base64
 import io
 import os
 import re
-import socket
 import subprocess
 import time
 import urllib.request
@@ -25,7 +24,7 @@ from urllib.parse import urlsplit
 
 import numpy as np
 import pytest
-from helpers import CHROMIUM, CHROMIUM_FLAGS, OUTPUT
+from helpers import CHROMIUM, CHROMIUM_FLAGS, OUTPUT, free_port
 from matplotlib.collections import LineCollection, PathCollection
 from matplotlib.colors import to_hex
 from mesa.experimental.scenarios import Scenario
@@ -62,12 +61,6 @@ def discs(png: bytes, role: str) -> int:
     labels, _ = ndimage.label(mask)
     sizes = np.bincount(labels.ravel())[1:]
     return int((sizes >= 6).sum())
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture(scope="module")

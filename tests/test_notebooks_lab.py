@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import socket
 import subprocess
 import time
 import urllib.request
@@ -15,7 +14,7 @@ from urllib.parse import urlparse
 
 import nbformat
 import pytest
-from helpers import CHROMIUM, CHROMIUM_FLAGS, OUTPUT, TINY_SWEEP
+from helpers import CHROMIUM, CHROMIUM_FLAGS, OUTPUT, TINY_SWEEP, free_port
 
 from batch import parse_sweep, run_sweep
 
@@ -26,12 +25,6 @@ pytestmark = pytest.mark.skipif(
     not os.path.exists(CHROMIUM),
     reason="Debian's chromium is not installed (scripts/test installs it when run as root)",
 )
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture(scope="module")
