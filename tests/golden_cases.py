@@ -7,7 +7,6 @@ tests/test_golden.py compares the current code against it.
 from __future__ import annotations
 
 import json
-import random
 import sys
 from pathlib import Path
 from typing import Any
@@ -16,6 +15,7 @@ if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from model import FormationModel
+from tests.helpers import random_events
 
 GOLDEN = Path(__file__).with_name("golden") / "golden.json"
 #: The recorded cases' own order (not model.FORMATIONS'): the record must not drift if that
@@ -23,24 +23,6 @@ GOLDEN = Path(__file__).with_name("golden") / "golden.json"
 FORMATIONS = ("wedge", "line", "column")
 POLICIES = ("random", "leader", "left_end", "right_end", "alternate_ends")
 LATENCIES = ("constant", "uniform", "exponential")
-
-
-def _events(seed: int) -> tuple[str, list[dict[str, Any]]]:
-    """Random scripted events: arrivals at any member, switches, equal and spread times."""
-    r = random.Random(seed)
-    formation = r.choice(FORMATIONS)
-    current, t, events = formation, 0.0, []
-    for _ in range(r.randint(5, 25)):
-        t += r.choice([0, 0, 0.3, 1, 2.5, 7, 30])
-        if r.random() < 0.12:
-            current = r.choice([f for f in FORMATIONS if f != current])
-            events.append({"t": t, "switch": current})
-        else:
-            side = {"side": r.choice(["left", "right"]), "index": r.randint(0, 6)}
-            events.append(
-                {"t": t, "arrive": r.choice(["leader", "left_end", "right_end", "random", side])}
-            )
-    return formation, events
 
 
 def cases() -> dict[str, dict[str, Any]]:
@@ -101,7 +83,9 @@ def cases() -> dict[str, dict[str, Any]]:
         n_agents=12, formation_velocity=0.25, arrival_interval=1.5, rng=310
     )
     for seed in range(8):
-        formation, events = _events(seed)
+        formation, events, _ = random_events(
+            seed, min_events=5, max_events=25, switch_chance=0.12, max_index=6
+        )
         out[f"events-{seed}"] = dict(
             formation=formation,
             events=events,

@@ -52,23 +52,38 @@ EXAMPLE_SCENARIO: dict[str, Any] = {
 
 SELECTORS = ("leader", "left_end", "right_end", "random")
 #: random_events draws from this order (not model.FORMATIONS'): the reference seeds that
-#: test_rules picked, to make every row fire, were picked with it.
+#: test_rules picked, to make every row fire, were picked with it, and the golden record's
+#: ``events-*`` cases were drawn with it.
 SCRIPT_FORMATIONS = ("wedge", "line", "column")
 
 
-def random_events(seed: int, max_events: int = 40) -> tuple[str, list[dict[str, Any]], str]:
-    """A random scenario: arrivals at any kind of member, switches, equal and spread times."""
+def random_events(
+    seed: int,
+    max_events: int = 40,
+    *,
+    min_events: int = 0,
+    switch_chance: float = 0.1,
+    max_index: int = 8,
+) -> tuple[str, list[dict[str, Any]], str]:
+    """A random scenario: arrivals at any kind of member, switches, equal and spread times.
+
+    Returns the formation, the events and a latency model (drawn after the events, so a caller
+    that ignores it gets the same events). The defaults are the engine and rule tests' draws;
+    ``tests/golden_cases.py`` draws its recorded ``events-*`` cases with ``min_events=5,
+    max_events=25, switch_chance=0.12, max_index=6``: changing the order of the draws here
+    changes those events and the golden record with them.
+    """
     r = random.Random(seed)
     formation = r.choice(SCRIPT_FORMATIONS)
     events: list[dict[str, Any]] = []
     t, current = 0.0, formation
-    for _ in range(r.randint(0, max_events)):
+    for _ in range(r.randint(min_events, max_events)):
         t += r.choice([0, 0, 0.3, 1, 2.5, 7, 30])
-        if r.random() < 0.1:
+        if r.random() < switch_chance:
             current = r.choice([f for f in SCRIPT_FORMATIONS if f != current])
             events.append({"t": t, "switch": current})
         else:
-            side = {"side": r.choice(["left", "right"]), "index": r.randint(0, 8)}
+            side = {"side": r.choice(["left", "right"]), "index": r.randint(0, max_index)}
             events.append({"t": t, "arrive": r.choice([*SELECTORS, side])})
     latency_model = r.choice(["constant", "uniform", "exponential"])
     return formation, events, latency_model
