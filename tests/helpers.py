@@ -1,4 +1,10 @@
-"""Shared helpers for the tests: build scenarios, run them, read slots (``from helpers import``)."""
+"""The tests' plain helpers (``from helpers import``): the command line (``run_cli``), a free
+port, the scripted-event generator ``random_events``, the engine comparer (``both`` and
+``assert_same``), running to rest valid, reading slots and chains, and the browser tests' set-up.
+
+Hypothesis strategies live in ``strategies.py``, the slow tiers and fixtures in ``conftest.py``,
+the golden record's cases in ``golden_cases.py``.
+"""
 
 from __future__ import annotations
 
@@ -87,6 +93,52 @@ def random_events(
             events.append({"t": t, "arrive": r.choice([*SELECTORS, side])})
     latency_model = r.choice(["constant", "uniform", "exponential"])
     return formation, events, latency_model
+
+
+def both(engine: str, **params: Any) -> tuple[FormationModel, FormationModel]:
+    """The same scenario run to rest by the per-message engine and by ``engine``."""
+    runs = []
+    for name in ("messages", engine):
+        model = FormationModel(engine=name, **params)
+        model.run_to_rest()
+        runs.append(model)
+    return runs[0], runs[1]
+
+
+def data_rows(model: FormationModel) -> list[tuple[Any, ...]]:
+    """The data collector's rows, one tuple of every column per row."""
+    columns = model.datacollector.model_vars
+    return [tuple(values) for values in zip(*columns.values(), strict=True)]
+
+
+def assert_same(messages: FormationModel, other: FormationModel, *, every_row: bool = True) -> None:
+    """``other`` (the compiled or the wave engine) ran exactly the per-message engine's run:
+    snapshot, message tallies (per signal, per cause, per receiver, in all, the last delivery),
+    rule firings, collected data rows, steps and time, and the generator's next draw (the same
+    random stream used); and the snapshot breaks no invariant.
+
+    ``every_row=False`` compares only the last data row (the rest's): the wave engine applies a
+    join's episode at its start, so the ticks during it see its members, messages and balances
+    counted at once and collect other rows than the per-message engine's (docs/protocol.md
+    section 12 promises the snapshot and the tallies, not the rows in between).
+    """
+    snap_m, snap_o = messages.snapshot(), other.snapshot()
+    assert snap_o["metrics"] == snap_m["metrics"]
+    assert snap_o["joins"] == snap_m["joins"]
+    assert snap_o == snap_m
+    assert other.network.by_cause == messages.network.by_cause
+    assert other.network.by_signal == messages.network.by_signal
+    assert dict(other.network.received) == dict(messages.network.received)
+    assert other.network.total == messages.network.total
+    assert other.network.last_delivery == messages.network.last_delivery
+    assert other.controller.fired == messages.controller.fired
+    if every_row:
+        assert other.datacollector.model_vars == messages.datacollector.model_vars
+    else:
+        assert data_rows(other)[-1] == data_rows(messages)[-1]
+    assert (other.steps, other.time) == (messages.steps, messages.time)
+    assert other.rng.random() == messages.rng.random()  # (the same generator stream)
+    assert invariants.violations(snap_o) == []
 
 
 def run_valid(model: FormationModel) -> dict[str, Any]:

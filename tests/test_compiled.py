@@ -11,16 +11,16 @@ import json
 from typing import Any
 
 import pytest
-from helpers import random_events
+from helpers import assert_same, both, random_events
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from strategies import engine_runs
 
-from model import ARRIVAL_POLICIES, FORMATIONS, FormationModel, invariants
+from model import ARRIVAL_POLICIES, FormationModel
 from model.engine.compiled.generate import kernel_module_source, missing_forms, row_kernel_source
 from model.protocol.rules import TABLE
 from tests.golden_cases import GOLDEN, cases, record
 
-LATENCIES = ("constant", "uniform", "exponential")
 #: The golden cases the compiled engine covers (the others use traces, timed moves, spatial
 #: mode, failures or loss, which it refuses).
 COVERED = sorted(
@@ -56,78 +56,25 @@ def test_compiled_matches_the_golden_record(name):
         assert got[key] == want[key], f"{name}: {key} differs from the golden record"
 
 
-def both(**params: Any) -> tuple[FormationModel, FormationModel]:
-    """The same scenario run to rest by both engines."""
-    runs = []
-    for engine in ("messages", "compiled"):
-        model = FormationModel(engine=engine, **params)
-        model.run_to_rest()
-        runs.append(model)
-    return runs[0], runs[1]
-
-
-def assert_same(messages: FormationModel, compiled: FormationModel) -> None:
-    """Snapshot, tallies, firings, collected data, steps and time agree exactly."""
-    snap_m, snap_c = messages.snapshot(), compiled.snapshot()
-    assert snap_c["metrics"] == snap_m["metrics"]
-    assert snap_c["joins"] == snap_m["joins"]
-    assert snap_c == snap_m
-    assert compiled.network.by_cause == messages.network.by_cause
-    assert compiled.network.by_signal == messages.network.by_signal
-    assert dict(compiled.network.received) == dict(messages.network.received)
-    assert compiled.controller.fired == messages.controller.fired
-    assert compiled.datacollector.model_vars == messages.datacollector.model_vars
-    assert (compiled.steps, compiled.time) == (messages.steps, messages.time)
-    assert compiled.network.last_delivery == messages.network.last_delivery
-    assert compiled.rng.random() == messages.rng.random()  # (the same generator stream)
-    assert invariants.violations(snap_c) == []
-
-
-@st.composite
-def scenarios(draw: st.DrawFn) -> dict[str, Any]:
-    """Bursts, all at once, spread and one at a time; switches; every latency model; n to 300."""
-    large = draw(st.integers(0, 14)) == 0
-    n = draw(st.integers(250, 300)) if large else draw(st.integers(1, 40))
-    params: dict[str, Any] = {
-        "n_agents": n,
-        "formation": draw(st.sampled_from(FORMATIONS)),
-        "arrival": draw(st.sampled_from(ARRIVAL_POLICIES)),
-        "sequential": large or draw(st.integers(0, 2)) == 0,
-        "arrival_interval": draw(st.sampled_from([0.0, 0.3, 0.5, 1.0, 3.0, 7.3, 40.0])),
-        "latency": draw(st.sampled_from([1.0, 0.25, 0.3, 0.7, 2.0])),
-        "latency_model": draw(st.sampled_from(LATENCIES)),
-        "spacing": draw(st.sampled_from([1.0, 0.37])),
-        "rng": draw(st.integers(0, 2**16)),
-    }
-    if not large and draw(st.integers(0, 2)) == 0:  # switches during joins, and after
-        targets = [f for f in FORMATIONS if f != params["formation"]]
-        first = draw(st.sampled_from(targets))
-        times = sorted(draw(st.lists(st.integers(0, 300), min_size=1, max_size=2)))
-        orders = [f"{first}@{times[0]}"]
-        if len(times) > 1 and times[1] > times[0]:
-            orders.append(
-                f"{draw(st.sampled_from([f for f in FORMATIONS if f != first]))}@{times[1]}"
-            )
-        params["switches"] = orders
-    return params
-
-
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(scenarios())
+@given(engine_runs())
 def test_compiled_matches_messages_on_random_scenarios(params):
-    assert_same(*both(**params))
+    assert_same(*both("compiled", **params))
 
 
 @settings(max_examples=20, deadline=None)
 @given(st.integers(0, 10**6), st.sampled_from([1.0, 0.3, 4.0]))
 def test_compiled_matches_messages_on_scripted_bursts(seed, latency):
     formation, events, latency_model = random_events(seed)
-    assert_same(
-        *both(
-            formation=formation, events=events, latency=latency, latency_model=latency_model,
-            rng=seed,
-        )
-    )  # fmt: skip
+    messages, compiled = both(
+        "compiled",
+        formation=formation,
+        events=events,
+        latency=latency,
+        latency_model=latency_model,
+        rng=seed,
+    )
+    assert_same(messages, compiled)
 
 
 def test_arrivals_after_rest_and_a_larger_burst_match():
@@ -259,7 +206,7 @@ def test_a_call_that_collects_more_data_rows_than_it_has_room_for_grows_them():
         "wedge@22",
     ]
     messages, compiled = both(
-        n_agents=3, formation="wedge", switches=orders, arrival_interval=1.0, rng=4
+        "compiled", n_agents=3, formation="wedge", switches=orders, arrival_interval=1.0, rng=4
     )
     assert len(compiled.datacollector.model_vars["members"]) > 24
     assert_same(messages, compiled)

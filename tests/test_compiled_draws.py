@@ -6,12 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import assert_same, both
 
 from model import FormationModel
 from model.engine.compiled import draws as draws_module
 from model.engine.compiled.draws import LatencyDraws
 from model.engine.compiled.generate import DRAW_MARGIN
-from tests.test_compiled import assert_same, both
 
 
 @pytest.mark.parametrize(("code", "scalar"), [(1, "random"), (2, "exponential")])
@@ -56,7 +56,7 @@ def test_a_call_that_runs_short_of_draws_asks_for_more_and_keeps_the_stream(monk
         n_agents=60, formation="wedge", arrival="random", arrival_interval=0.0,
         latency_model="uniform", rng=3,
     )  # fmt: skip
-    assert_same(*both(**params))
+    assert_same(*both("compiled", **params))
     assert max(asked) > 2 * DRAW_MARGIN  # (the kernel stopped short at a safe point, and went on)
 
 

@@ -2,96 +2,63 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import pytest
-from helpers import random_events
+from helpers import assert_same, both, random_events
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from strategies import engine_runs
 
-from model import ARRIVAL_POLICIES, FORMATIONS, FormationModel, invariants
+from model import ARRIVAL_POLICIES, FORMATIONS, FormationModel
 from model.world.shape import chain_positions
 
-
-def both(**params: Any) -> tuple[FormationModel, FormationModel]:
-    """The same scenario run to rest by both engines."""
-    runs = []
-    for engine in ("messages", "waves"):
-        model = FormationModel(engine=engine, **params)
-        model.run_to_rest()
-        runs.append(model)
-    return runs[0], runs[1]
-
-
-def assert_same(messages: FormationModel, waves: FormationModel) -> None:
-    """Snapshot, per-signal and per-cause counts and rule firings agree exactly."""
-    snap_m, snap_w = messages.snapshot(), waves.snapshot()
-    assert snap_w["metrics"] == snap_m["metrics"]
-    assert snap_w["joins"] == snap_m["joins"]
-    assert snap_w == snap_m
-    assert waves.network.by_cause == messages.network.by_cause
-    assert dict(waves.network.received) == dict(messages.network.received)
-    assert waves.controller.fired == messages.controller.fired
-    assert invariants.violations(snap_w) == []
-
-
-@st.composite
-def scenarios(draw: st.DrawFn) -> dict[str, Any]:
-    """Random sequential (mostly) and overlapping scenarios, small n with a few near 300."""
-    large = draw(st.integers(0, 19)) == 0
-    n = draw(st.integers(250, 300)) if large else draw(st.integers(1, 40))
-    formation = draw(st.sampled_from(FORMATIONS))
-    params: dict[str, Any] = {
-        "n_agents": n,
-        "formation": formation,
-        "arrival": draw(st.sampled_from(ARRIVAL_POLICIES)),
-        "sequential": large or draw(st.integers(0, 4)) > 0,
-        "arrival_interval": draw(st.sampled_from([0.0, 0.5, 1.0, 3.0, 7.3, 40.0])),
-        "latency": draw(st.sampled_from([1.0, 0.25, 0.3, 0.7, 2.0])),
-        "spacing": draw(st.sampled_from([1.0, 0.37, 2.5])),
-        "rng": draw(st.integers(0, 2**16)),
-    }
-    if not large and draw(st.integers(0, 3)) == 0:
-        target = draw(st.sampled_from([f for f in FORMATIONS if f != formation]))
-        params["switches"] = [f"{target}@{draw(st.integers(0, 300))}"]
-    return params
+# (every comparison here passes ``every_row=False``: the wave engine's bulk joins collect other
+# data rows between events than the per-message engine, the last row the same; see
+# helpers.assert_same)
 
 
 @settings(max_examples=35, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(scenarios())
+# (the wave engine refuses the random latency models; mostly sequential runs, where it
+# applies joins in bulk)
+@given(
+    engine_runs(
+        large_one_in=20, sequential_share=(4, 5), switches_one_in=4, latency_models=("constant",)
+    )
+)
 def test_waves_match_messages_on_random_scenarios(params):
-    messages, waves = both(**params)
-    assert_same(messages, waves)
+    messages, waves = both("waves", **params)
+    assert_same(messages, waves, every_row=False)
 
 
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 10**6), st.sampled_from([1.0, 0.3, 4.0]))
 def test_waves_match_messages_on_scripted_scenarios_with_switches(seed, latency):
     formation, events, _ = random_events(seed)
-    messages, waves = both(formation=formation, events=events, latency=latency, rng=seed)
-    assert_same(messages, waves)
+    messages, waves = both("waves", formation=formation, events=events, latency=latency, rng=seed)
+    assert_same(messages, waves, every_row=False)
 
 
 @pytest.mark.parametrize("formation", FORMATIONS)
 @pytest.mark.parametrize("policy", ARRIVAL_POLICIES)
 def test_sequential_joins_are_all_applied_in_bulk(formation, policy):
-    messages, waves = both(n_agents=30, formation=formation, arrival=policy, sequential=True, rng=3)
+    messages, waves = both(
+        "waves", n_agents=30, formation=formation, arrival=policy, sequential=True, rng=3
+    )
     assert waves.engine.episodes == 29 and waves.engine.fallbacks == 0
-    assert_same(messages, waves)
+    assert_same(messages, waves, every_row=False)
 
 
 def test_overlapping_joins_fall_back_to_messages():
-    messages, waves = both(n_agents=25, arrival="random", arrival_interval=0.0, rng=1)
+    messages, waves = both("waves", n_agents=25, arrival="random", arrival_interval=0.0, rng=1)
     assert waves.engine.fallbacks > 0
-    assert_same(messages, waves)
+    assert_same(messages, waves, every_row=False)
 
 
 def test_a_fallback_does_the_work_of_the_engine_it_falls_back_to_and_no_more():
     # issue 13.5: overlapping joins at a long latency ran tick by tick through Mesa's step(),
     # entering the event loop once per time unit (about 9x the per-message engine's cost)
-    messages, waves = both(n_agents=11, latency=2e4, rng=0)
+    messages, waves = both("waves", n_agents=11, latency=2e4, rng=0)
     assert waves.engine.fallbacks == 10 and waves.engine.episodes == 0
-    assert_same(messages, waves)
+    assert_same(messages, waves, every_row=False)
     assert waves.steps == messages.steps
     assert waves.event_loop.ticks_run == messages.event_loop.ticks_run
     assert waves.event_loop.entries == messages.event_loop.entries == 1
@@ -99,6 +66,7 @@ def test_a_fallback_does_the_work_of_the_engine_it_falls_back_to_and_no_more():
 
 def test_the_message_engine_continues_from_wave_built_joins_through_switches():
     messages, waves = both(
+        "waves",
         n_agents=40,
         formation="wedge",
         arrival="random",
@@ -109,7 +77,7 @@ def test_the_message_engine_continues_from_wave_built_joins_through_switches():
     )
     assert waves.engine.episodes > 0 and waves.engine.fallbacks > 0
     assert waves.switches == 3
-    assert_same(messages, waves)
+    assert_same(messages, waves, every_row=False)
 
 
 def test_order_switch_after_a_wave_built_formation_matches():
@@ -124,12 +92,12 @@ def test_order_switch_after_a_wave_built_formation_matches():
         model.arrive_now("left_end")
         model.run_to_rest()
         runs.append(model)
-    assert_same(*runs)
+    assert_same(*runs, every_row=False)
 
 
 def test_idle_time_between_sequential_arrivals_costs_no_ticks():
     messages, waves = both(
-        n_agents=60, arrival="right_end", sequential=True, arrival_interval=50.0, rng=0
+        "waves", n_agents=60, arrival="right_end", sequential=True, arrival_interval=50.0, rng=0
     )
     assert waves.time == messages.time and waves.steps == messages.steps
     assert messages.steps >= messages.time - 1  # every tick due is counted, run or skipped
