@@ -10,6 +10,7 @@ import pytest
 from helpers import run_cli
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from strategies import FAULT_LOSSES, scripts
 
 from batch.execute import METRIC_COLUMNS, run_one
 from batch.sweep import LATER_KEYWORDS, load_sweep, run_key
@@ -243,46 +244,13 @@ def test_bad_failure_parameters_are_one_line_value_errors(kwargs, fragment):
     assert fragment in str(excinfo.value) and "\n" not in str(excinfo.value)
 
 
-DEPARTURE = st.tuples(
-    st.sampled_from(["fail", "leave"]),
-    st.one_of(
-        st.sampled_from(["leader", "left_end", "right_end", "random"]),
-        st.fixed_dictionaries(
-            {"side": st.sampled_from(["left", "right"]), "index": st.integers(0, 6)}
-        ),
-    ),
-    st.floats(0, 120, allow_nan=False),
-)
-
-
-@st.composite
-def failure_scenarios(draw):
-    """Arrivals at any member and time, failures and leaves (no more than the arrivals) at any
-    time, and up to two switches."""
-    formation = draw(st.sampled_from(FORMATIONS))
-    n = draw(st.integers(1, 30))
-    times = draw(st.lists(st.sampled_from([0.0, 0.0, 0.5, 2.0, 7.0, 30.0]), min_size=n, max_size=n))
-    events, t = [], 0.0
-    for gap in times:
-        t += gap
-        events.append({"t": t, "arrive": draw(st.sampled_from(["leader", "random", "left_end"]))})
-    departures = draw(st.lists(DEPARTURE, max_size=n))
-    events += [{"t": at, kind: who} for kind, who, at in departures]
-    current = formation
-    for at in sorted(draw(st.lists(st.floats(0, 150, allow_nan=False), max_size=2))):
-        current = draw(st.sampled_from([f for f in FORMATIONS if f != current]))
-        events.append({"t": at, "switch": current})
-    events.sort(key=lambda e: (e["t"], "switch" not in e))
-    return {
-        "formation": formation,
-        "events": events,
-        "latency_model": draw(st.sampled_from(["constant", "uniform", "exponential"])),
-        "loss": draw(st.sampled_from([0.0, 0.01, 0.05])),
-    }
+#: Arrivals at any member and time, failures and leaves (no more than the arrivals) at any
+#: time, switches, message loss.
+FAILURE_SCRIPTS = scripts(arrivals=(1, 30), departures=(0, None), losses=FAULT_LOSSES)
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(scenario=failure_scenarios(), seed=st.integers(0, 2**31 - 1))
+@given(scenario=FAILURE_SCRIPTS, seed=st.integers(0, 2**31 - 1))
 def test_random_failures_and_leaves_at_any_time_with_loss_still_end_valid(scenario, seed):
     snap = valid(FormationModel(rng=seed, **scenario))
     lost = sum(1 for e in scenario["events"] if "fail" in e or "leave" in e)
@@ -294,7 +262,7 @@ def test_random_failures_and_leaves_at_any_time_with_loss_still_end_valid(scenar
 
 
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(scenario=failure_scenarios(), seed=st.integers(0, 2**31 - 1))
+@given(scenario=FAILURE_SCRIPTS, seed=st.integers(0, 2**31 - 1))
 def test_the_same_failure_scenario_and_seed_give_the_same_snapshot(scenario, seed):
     first = FormationModel(rng=seed, **scenario).run_to_rest()
     again = FormationModel(rng=seed, **scenario).run_to_rest()

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from strategies import FAULT_LOSSES, scripts
 
 from model import FormationModel
 from model.protocol.state import Signal
@@ -125,35 +126,13 @@ def test_member_fails_refuses_what_is_not_there():
         model.member_fails(victim)
 
 
-@st.composite
-def anytime_scenarios(draw: st.DrawFn) -> dict:
-    """Arrivals at random gaps, faults at any real time over them, switches, latency, loss."""
-    shape = draw(st.sampled_from(FORMATIONS))
-    n = draw(st.integers(2, 24))
-    gaps = draw(st.lists(st.floats(0, 6, allow_nan=False), min_size=n, max_size=n))
-    events, t = [], 0.0
-    for gap in gaps:
-        t += gap
-        events.append({"t": t, "arrive": draw(st.sampled_from(["leader", "random", "right_end"]))})
-    targets = st.sampled_from(["random", "leader", "left_end", "right_end"])
-    for _ in range(draw(st.integers(1, min(n, 4)))):
-        kind = draw(st.sampled_from(["fail", "fail", "leave"]))
-        events.append({"t": draw(st.floats(0, t + 30, allow_nan=False)), kind: draw(targets)})
-    current = shape
-    for at in sorted(draw(st.lists(st.floats(0, t + 30, allow_nan=False), max_size=2))):
-        current = draw(st.sampled_from([f for f in FORMATIONS if f != current]))
-        events.append({"t": at, "switch": current})
-    events.sort(key=lambda e: (e["t"], "switch" not in e))
-    return {
-        "formation": shape,
-        "events": events,
-        "latency_model": draw(st.sampled_from(["constant", "uniform", "exponential"])),
-        "loss": draw(st.sampled_from([0.0, 0.05, 0.1])),
-    }
+#: Arrivals at random gaps, one to four faults at any real time over them, switches, latency,
+#: loss.
+ANYTIME_SCRIPTS = scripts(arrivals=(2, 24), departures=(1, 4), losses=FAULT_LOSSES)
 
 
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(params=anytime_scenarios(), seed=st.integers(0, 2**31 - 1))
+@given(params=ANYTIME_SCRIPTS, seed=st.integers(0, 2**31 - 1))
 def test_faults_at_any_time_end_in_one_formation_of_the_ordered_shape(params, seed):
     snap = FormationModel(rng=seed, **params).run_to_rest()
     switches = [e["switch"] for e in params["events"] if "switch" in e]

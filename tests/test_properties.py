@@ -7,43 +7,15 @@ import json
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from strategies import GAPS, scripts
 
 from model import FORMATIONS, FormationModel, invariants
-
-GAPS = st.sampled_from([0.0, 0.0, 0.25, 0.5, 1.0, 2.0, 3.5, 10.0, 40.0])
-SELECTOR = st.one_of(
-    st.sampled_from(["leader", "left_end", "right_end", "random"]),
-    st.fixed_dictionaries(
-        {"side": st.sampled_from(["left", "right"]), "index": st.integers(0, 12)}
-    ),
-)
-
-
-@st.composite
-def scenarios(draw, max_arrivals: int = 60):
-    """A formation, its events (arrivals and switches, some at equal times) and latencies."""
-    formation = draw(st.sampled_from(FORMATIONS))
-    n = draw(st.integers(0, max_arrivals))
-    events, t, current = [], 0.0, formation
-    for _ in range(n):
-        t += draw(GAPS)
-        if draw(st.integers(0, 9)) == 0:
-            current = draw(st.sampled_from([f for f in FORMATIONS if f != current]))
-            events.append({"t": t, "switch": current})
-        events.append({"t": t, "arrive": draw(SELECTOR)})
-    return {
-        "formation": formation,
-        "events": events,
-        "latency": draw(st.sampled_from([0.5, 1.0, 2.0])),
-        "latency_model": draw(st.sampled_from(["constant", "uniform", "exponential"])),
-    }
-
 
 PROFILE = settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 @PROFILE
-@given(scenario=scenarios(), seed=st.integers(0, 2**31 - 1))
+@given(scenario=scripts(), seed=st.integers(0, 2**31 - 1))
 def test_every_scenario_comes_to_rest_with_no_invariant_violated(scenario, seed):
     snapshot = FormationModel(rng=seed, **scenario).run_to_rest()
     assert invariants.violations(snapshot) == []
@@ -84,7 +56,7 @@ def test_generated_scenarios_with_switch_scripts_stay_valid(
 
 
 @settings(max_examples=30, deadline=None)
-@given(scenario=scenarios(max_arrivals=40), seed=st.integers(0, 2**31 - 1))
+@given(scenario=scripts(arrivals=(0, 40)), seed=st.integers(0, 2**31 - 1))
 def test_the_same_seed_gives_the_same_snapshot(scenario, seed):
     first = FormationModel(rng=seed, **scenario).run_to_rest()
     second = FormationModel(rng=seed, **scenario).run_to_rest()
