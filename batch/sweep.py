@@ -57,6 +57,7 @@ LATER_KEYWORDS = (
     *("loss", "beacon_period", "beacon_timeout", "failures", "leaves", "fail_target"),
     *("mode", "searching_velocity", "beacon_range", "workspace", "contact_range"),
     *("obstacles", "recovery_timeout", "engine", "protocol", "fail_at", "lost", "drift"),
+    *("balance_first",),
 )
 
 #: Values that compute exactly the same run as another and are keyed as it: engine "compiled"

@@ -40,7 +40,7 @@ from model.modes.script import (
     parse_selector,
     parse_switch,
 )
-from model.modes.spatial import Spatial, check_spatial
+from model.modes.spatial import Spatial, check_spatial, scale
 from model.modes.timeline import Timeline
 from model.params import (
     WITHOUT_EVENTS,
@@ -155,8 +155,14 @@ class FormationModel(Model):
                 "engine 'waves' with message loss, failures or leaves: the wave engine "
                 "applies loss-free joins only; use engine 'messages'"
             )
+        # (section 10: a due balance before kept newcomers, by default in a spatial rush)
+        balance_first = check_value("balance_first", p.balance_first)  # (the table's check)
+        if balance_first is None:
+            balance_first = p.mode == "spatial" and scale(p.n_agents) > 1.0
         if p.engine == "compiled":
-            check_compiled_covers(p.protocol, loss, p.failures, p.leaves, len(departures))
+            check_compiled_covers(
+                p.protocol, loss, p.failures, p.leaves, len(departures), balance_first
+            )
         if p.mode == "spatial":
             script = [e for e in script if e.arrive is None]
         if script and script[-1].t > CLOCK_LIMIT / 4:
@@ -240,7 +246,7 @@ class FormationModel(Model):
         self.ledger.found(leader)
         self.protocol = p.protocol  # issue 16: "thesis" is the rule table, the others baselines
         if p.protocol == "thesis":
-            self.controller = Controller(self.network.send, self.ledger)
+            self.controller = Controller(self.network.send, self.ledger, balance_first)
         else:
             self.controller = make_controller(p.protocol, self.network.send, self.ledger)
         self.mode = p.mode

@@ -103,6 +103,13 @@ def boolean(value: Any, where: str) -> object:
     return value
 
 
+def optional_boolean(value: Any, where: str) -> object:
+    """A check: true, false or None (the default that depends on the run)."""
+    if value is not None and not isinstance(value, bool):
+        raise ValueError(f"{where} {value!r}: expected true, false or None")
+    return value
+
+
 def seed(value: Any, where: str) -> object:
     """A check: a non-negative integer seed or None."""
     if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 0):
@@ -232,6 +239,10 @@ KEYWORDS: tuple[Keyword, ...] = (
             "agents, anchored beyond)", choice(DRIFT_RULES, optional=True), "--drift",
             choices=DRIFT_RULES,
             hint="str | None"),
+    Keyword("balance_first", None, "the leader starts a balance that has come due before "
+            "the newcomers it kept while busy (docs/protocol.md section 10; default: spatial "
+            "mode beyond 11 agents)", optional_boolean, "--balance-first", _on_off,
+            hint="bool | None"),
     Keyword("loss", 0.0, "probability that a transmission is lost, in [0, 0.5)", loss,
             "--loss", float,
             hint="float"),

@@ -251,7 +251,11 @@ def test_order_switch_to_unknown_shape_names_the_allowed_ones():
 BAD_SCENARIOS = [
     pytest.param(
         scenario_with(colour="red"),
-        fragments("unknown key 'colour'", "allowed: beacon_period", "description, drift, events"),
+        fragments(
+            "unknown key 'colour'",
+            "allowed: balance_first, beacon_period",
+            "description, drift, events",
+        ),
         id="unknown-top-level-key",
     ),
     pytest.param(

@@ -49,7 +49,12 @@ def check_engine(
 
 
 def check_compiled_covers(
-    protocol: str, loss: float, failures: int, leaves: int, departures: int
+    protocol: str,
+    loss: float,
+    failures: int,
+    leaves: int,
+    departures: int,
+    balance_first: bool = False,
 ) -> None:
     """A one-line ValueError for a keyword of a compiled-engine run that its kernel lacks."""
     bad = [
@@ -58,6 +63,7 @@ def check_compiled_covers(
         (failures > 0, f"failures {failures!r}"),
         (leaves > 0, f"leaves {leaves!r}"),
         (departures > 0, "fail or leave events"),
+        (balance_first, "balance_first=True"),
     ]
     for is_bad, what in bad:
         if is_bad:

@@ -72,9 +72,14 @@ def _blocking(agent: FormationAgent) -> tuple:
 class Controller:
     """Runs the rule table for every agent: one controller, the same for all (section 3.3.2)."""
 
-    def __init__(self, send: Callable[[Message], None], ledger: Ledger) -> None:
+    def __init__(
+        self, send: Callable[[Message], None], ledger: Ledger, balance_first: bool = False
+    ) -> None:
         self.send = send  # puts a message in flight (the engine's network)
         self.ledger = ledger  # where the rules' actions record joins, balances, switches
+        # a leader freed from a splice starts a balance that has come due before it takes
+        # the newcomers it kept (docs/protocol.md section 10); else they go first
+        self.balance_first = balance_first
         # Firings by row label, written on the hot path (see Network.signal_counts).
         self.fired_counts: defaultdict[str, int] = defaultdict(int)
 
@@ -88,6 +93,8 @@ class Controller:
         agent = msg.receiver
         before = (agent.SF, agent.pending_side, agent.busy_with, agent.held)  # _blocking(agent)
         if self.fire(agent, msg) and agent.deferred and _blocking(agent) != before:
+            if self.balance_first and agent.is_leader:
+                self.run_internal(agent)
             self._drain(agent)
         if agent.is_leader:
             self.run_internal(agent)
