@@ -25,6 +25,13 @@ class Results:
         present = set(self.runs["arrival"]) if len(self.runs) else set()
         return [p for p in ARRIVAL_POLICIES if p in present]
 
+    def subset(self, runs: pd.DataFrame) -> Results:
+        """These of the runs, with their joins (and every error)."""
+        joins = self.joins
+        if len(joins):
+            joins = joins[joins["run_key"].isin(set(runs["run_key"]))]
+        return Results(runs.reset_index(drop=True), joins.reset_index(drop=True), self.errors)
+
     @property
     def formations(self) -> list[str]:
         """Formations present, in a fixed order."""

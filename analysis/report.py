@@ -26,6 +26,7 @@ from analysis.tables import Tables, compute
 from analysis.verdict import verdict
 
 TITLE = "Balance counts, leader reassignments and message complexity"
+CONCURRENT_TITLE = "Concurrent arrivals: the same costs when joins overlap"
 FAULTS_TITLE = "Faults: healed, time to heal, messages and partitions"
 WINDOW_QUANTITIES = (
     "messages_total",
@@ -198,10 +199,42 @@ def _move_into(staging: Path, out: Path) -> None:
         os.replace(source, target)
 
 
+def by_regime(results: Results) -> tuple[Results, Results | None]:
+    """The runs the main sections fit (joins one at a time, where there are any) and, when the
+    sweep holds both arrival regimes, the concurrent runs apart (issue 31)."""
+    runs = results.runs
+    if "sequential" not in runs or runs["sequential"].nunique() < 2:
+        return results, None
+    one_at_a_time = runs["sequential"].astype(bool)
+    return results.subset(runs[one_at_a_time]), results.subset(runs[~one_at_a_time])
+
+
+def concurrent_blocks(results: Results) -> list[Block]:
+    """The section of the concurrent runs: their own fits and verdict, beside the main ones."""
+    tables = compute(results)
+    found = verdict(tables)
+    runs = results.runs
+    intervals = ", ".join(f"{v:g}" for v in sorted(runs["arrival_interval"].unique()))
+    return [
+        Block("h2", CONCURRENT_TITLE),
+        Block(
+            "p",
+            f"{len(runs)} runs in which a newcomer arrives every {intervals} time units "
+            "whatever is in flight, so joins, balances and their waves overlap. The main "
+            "sections above fit the joins that came one at a time; here the same fits and the "
+            "same rule, over these runs alone.",
+        ),
+        Block("list", items=found.findings),
+        Block("p", found.conclusion),
+        Block("table", table=tables.summary.round(3)),
+    ]
+
+
 def _blocks(results: Results, folder: str | Path, staging: Path) -> list[Block]:
     """The report of a scripted sweep: growth and fits, with the baselines' and faults' parts."""
     measured = table41.blocks(results, staging) if table41.applies(results) else []
     rest = table41.thesis_only(results) if measured else results
+    rest, concurrent = by_regime(rest)
     faulty = faults.applies(results)
     if faulty:  # (issue 17: the fault runs have a section of their own)
         measured += faults.blocks(results)
@@ -211,6 +244,8 @@ def _blocks(results: Results, folder: str | Path, staging: Path) -> list[Block]:
     else:
         blocks = build(rest, folder, staging)
     blocks[2:2] = measured  # (issue 16: after the title and the description)
+    if concurrent is not None:
+        blocks += concurrent_blocks(concurrent)
     return blocks
 
 

@@ -141,6 +141,8 @@ def _growth_finding(tables: Tables, column: str) -> tuple[str, str] | None:
         )
     if column == "time_to_rest" and bool(runs["sequential"].all()):
         text += "; the joins come one at a time, each after the previous one's waves are done"
+    elif column == "time_to_rest" and not bool(runs["sequential"].any()):
+        text += "; the joins overlap (a newcomer arrives whatever is in flight), so waves pipeline"
     return text + ".", worst
 
 

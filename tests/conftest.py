@@ -42,6 +42,7 @@ SLOW_TIERS: dict[str, tuple[str, tuple[str, ...]]] = {
             "test_batch.py::test_results_folders_are_left_out_by_git",
             "test_baselines.py::test_the_measured_table_is_the_runs_means",
             "test_table41_spatial.py::test_the_whole_report_is_written_*",
+            "fixture:both_regimes_report",
         ),
     ),
     "long": (
