@@ -33,7 +33,7 @@ COLUMNS = {
     "time_to_rest": "time to rest",
     "messages_per_join": "messages per join",
     "beacons": "beacons",
-    "drift": "drift (d)",
+    "leader_drift": "drift (d)",
     "side_difference_max": "largest side difference",
 }
 
@@ -52,7 +52,7 @@ def spatial_runs(results: Results) -> pd.DataFrame:
     return runs.assign(
         with_obstacles=obstacles != "[]",
         messages_per_join=runs["messages_total"] / joins,
-        drift=runs.get("drift", pd.Series(np.nan, index=runs.index)),
+        leader_drift=runs.get("leader_drift", pd.Series(np.nan, index=runs.index)),
     )
 
 

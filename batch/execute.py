@@ -142,8 +142,9 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
             "members": sum(1 for a in snapshot["agents"] if a["role"] != "free"),
             "side_difference": side_difference(snapshot),
             "side_difference_max": max(worst[0], side_difference(snapshot)),
-            # spatial mode: how far the leader ended from the meeting point's track, in d
-            "drift": math.nan if model.spatial is None else model.spatial.drift(),
+            # spatial mode: how far the leader ended from the meeting point's track, in d (not
+            # "drift": that column is the keyword's value, the rule the run followed)
+            "leader_drift": math.nan if model.spatial is None else model.spatial.drift(),
             "moves": float(getattr(model.controller, "moves", math.nan)),  # baselines only
             **cause_totals(model),
             **meter.columns(),

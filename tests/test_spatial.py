@@ -221,8 +221,21 @@ def test_the_spatial_sweep_is_shipped_and_runs_with_its_columns(tmp_path):
     assert (with_obstacle["avoidance_episodes"] > 0).all()
     joins = read_table(tmp_path / "out", "joins")
     assert {"met_side", "met_index"} <= set(joins.columns)
-    assert (runs["drift"] >= 0).all()  # (issue 25: the leader's distance from its track)
+    assert (runs["leader_drift"] >= 0).all()  # (issue 25: the leader's distance from its track)
     report = write_report(tmp_path / "out", tmp_path / "report").read_text()
     assert "# The spatial scenario at scale" in report and "largest side difference" in report
     for stem in ("spatial_rest", "spatial_paths"):
         assert (tmp_path / "report" / f"{stem}.png").stat().st_size > 0
+
+
+def test_the_runs_table_keeps_the_drift_rule_given_beside_the_drift_measured(tmp_path):
+    """The measured drift was stored as `drift` and overwrote the keyword's value."""
+    sweep = parse_sweep(
+        'seeds = 1\n[parameters]\nmode = "spatial"\nn_agents = 12\n'
+        'drift = ["thesis", "anchored"]\n',
+        "drift-rules",
+    )
+    assert run_sweep(sweep, str(tmp_path / "out"), workers=1, progress=False).failed == 0
+    runs = read_table(tmp_path / "out", "runs")
+    assert sorted(runs["drift"]) == ["anchored", "thesis"]
+    assert (runs["leader_drift"] >= 0).all()
