@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from model import FormationModel, invariants
@@ -261,3 +261,62 @@ def model_selector(name: str):
     from model.modes.script import parse_selector
 
     return parse_selector(name, "test")
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.lists(
+        st.one_of(
+            st.tuples(st.just("circle"), st.floats(-30, 30), st.floats(-30, 30), st.floats(0.1, 8)),
+            st.tuples(
+                st.just("rect"), st.floats(-30, 30), st.floats(-30, 30),
+                st.floats(0.1, 10), st.floats(0.1, 10),
+            ),
+        ),
+        min_size=1, max_size=3,
+    ),
+    st.lists(st.tuples(st.floats(-40, 40), st.floats(-40, 40)), max_size=20),
+    st.lists(
+        st.tuples(st.integers(0, 2), st.floats(0, 2 * math.pi), st.floats(-0.2, 0.8)),
+        max_size=20,
+    ),
+    st.sampled_from([0.0, 0.05, 0.1, 0.5, 2.0]),
+)  # fmt: skip
+def test_the_coarse_obstacle_test_leaves_out_no_rider_the_exact_test_would_stop(
+    shapes, anywhere, near, fv
+):
+    """The riders' vectorised pre-test (Spatial._near_obstacles) may keep too many, never too
+    few: every rider whose slot comes within the margin, now or one tick on, is kept (riders
+    anywhere, and riders just off an obstacle's bounding circle, where the tick's motion and
+    the margin decide)."""
+    from model.modes.spatial import MOTION_DT
+
+    obstacles = [
+        {"circle": [x, y, size[0]]}
+        if kind == "circle"
+        else {"rect": [x, y, x + size[0], y + size[1]]}
+        for kind, x, y, *size in shapes
+    ]
+    parsed = parse_obstacles(obstacles)
+    assume(clearance(parsed, np.zeros(2)) > 0.5)  # (clear of the leader at the meeting point)
+    offsets = list(anywhere)
+    for k, angle, gap in near:  # (heading (0, 1) and spacing 1: an offset is a world point)
+        cx, cy, r = parsed[k % len(parsed)].bounding_circle()
+        offsets.append((cx + (r + gap) * math.cos(angle), cy + (r + gap) * math.sin(angle)))
+    assume(offsets)
+    model = FormationModel(
+        n_agents=len(offsets) + 1, mode="spatial", formation="wedge", rng=0,
+        formation_velocity=fv, searching_velocity=fv + 1.0, obstacles=obstacles,
+    )  # fmt: skip
+    spatial = model.spatial
+    assert (model.spacing, model.heading) == (1.0, (0.0, 1.0))
+    riders = list(model.agents)[: len(offsets)]
+    for agent, offset in zip(riders, offsets, strict=True):
+        agent.offset = list(offset)
+    kept = set(map(id, spatial._near_obstacles(riders)))
+    for agent in riders:
+        here = spatial._slot_world(agent)
+        nxt = spatial._slot_world(agent, MOTION_DT)
+        exact = min(clearance(spatial.p.obstacles, nxt), clearance(spatial.p.obstacles, here))
+        if exact < spatial.margin:
+            assert id(agent) in kept, (agent.offset, exact)

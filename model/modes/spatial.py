@@ -184,6 +184,8 @@ class Spatial:
         self.model = model
         self.p = params
         self.margin = CLEARANCE * model.spacing
+        # the obstacles' bounding circles, one row each, for the riders' coarse test (_ride)
+        self._bounds = np.array([o.bounding_circle() for o in params.obstacles]).reshape(-1, 3)
         self.searchers: dict[FormationAgent, Searcher] = {}
         self.detouring: list[FormationAgent] = []
         self.departed_at: dict[FormationAgent, float] = {}
@@ -503,14 +505,34 @@ class Spatial:
     def _ride(self) -> None:
         """A member whose slot runs into an obstacle starts a detour."""
         obstacles = self.p.obstacles
-        for agent in self.model.members:
-            if agent.detour is not None or agent.SF is not Status.IN_FORMATION:
-                continue
+        riders = [a for a in self.model.members if a.detour is None and a.SF is Status.IN_FORMATION]
+        for agent in self._near_obstacles(riders):
             here = self._slot_world(agent)
             nxt = self._slot_world(agent, MOTION_DT)
             gap = clearance(obstacles, nxt)
             if gap < self.margin and gap <= clearance(obstacles, here):
                 self._start_detour(agent, here)
+
+    def _near_obstacles(self, riders: list[FormationAgent]) -> list[FormationAgent]:
+        """The riders whose slot may come within the margin of an obstacle in this tick, in
+        order: one vectorised test against the obstacles' bounding circles, with room to spare
+        for the tick's motion, so every rider it leaves out is one the exact test refuses."""
+        if not riders or not len(self._bounds):
+            return []
+        model = self.model
+        now = model.time
+        offsets = np.array([a.shown_offset(now) for a in riders])
+        heads = np.array([a.heading for a in riders])
+        x, y = offsets[:, 0], offsets[:, 1]
+        hx, hy = heads[:, 0], heads[:, 1]
+        origin, d = model.frame.origin(), model.spacing
+        px = origin[0] + d * (x * hy + y * hx)  # (right_vector(h) is (hy, -hx))
+        py = origin[1] + d * (-x * hx + y * hy)
+        cx, cy, r = self._bounds[:, 0], self._bounds[:, 1], self._bounds[:, 2]
+        gap = np.hypot(px[:, None] - cx, py[:, None] - cy) - r
+        room = self.margin + model.formation_velocity * MOTION_DT + 0.01 * d
+        near = (gap < room).any(axis=1)
+        return [a for a, yes in zip(riders, near, strict=True) if yes]
 
     def _start_detour(self, agent: FormationAgent, here: np.ndarray) -> None:
         model = self.model

@@ -31,6 +31,14 @@ class Obstacle:
         outside = math.hypot(max(qx, 0.0), max(qy, 0.0))
         return outside + min(max(qx, qy), 0.0)
 
+    def bounding_circle(self) -> tuple[float, float, float]:
+        """(x, y, r) of a circle holding the obstacle: no point is nearer it than to the circle."""
+        if self.kind == "circle":
+            x, y, r = self.values
+            return (x, y, r)
+        x0, y0, x1, y1 = self.values
+        return ((x0 + x1) / 2, (y0 + y1) / 2, math.hypot((x1 - x0) / 2, (y1 - y0) / 2))
+
     def normal(self, p: np.ndarray) -> np.ndarray:
         """The outward unit normal of the boundary nearest to a point."""
         ex, ey = np.array([1e-6, 0.0]), np.array([0.0, 1e-6])
