@@ -417,6 +417,18 @@ def _losses(values: dict[str, float]) -> list[str]:
     return sorted((m for m, v in values.items() if v < mine), key=METHODS.index)
 
 
+def _line(
+    table: pd.DataFrame, column: str, growth_column: str, label: str
+) -> tuple[str | None, list[str]]:
+    """The comparison line over a table's column (the methods with a number there), and the
+    methods that beat the thesis's protocol in it."""
+    keep = table[pd.to_numeric(table[column], errors="coerce").notna()]
+    values = dict(zip(keep["method"], keep[column].astype(float), strict=True))
+    growth = dict(zip(keep["method"], keep[growth_column], strict=True))
+    losers = _losses(values)
+    return _compare(label, values, growth), losers
+
+
 def _regime_lines(runs: pd.DataFrame, sequential: bool) -> tuple[list[str], list[str]]:
     """The comparison lines of one regime, and the quantities where the thesis's loses."""
     table = measured_table(runs, sequential=sequential)
@@ -430,11 +442,8 @@ def _regime_lines(runs: pd.DataFrame, sequential: bool) -> tuple[list[str], list
     for title, column, growth_column in titles:
         if column not in table:
             continue
-        keep = table[pd.to_numeric(table[column], errors="coerce").notna()]
-        values = dict(zip(keep["method"], keep[column].astype(float), strict=True))
-        growth = dict(zip(keep["method"], keep[growth_column], strict=True))
-        losers = _losses(values)
-        line = _compare(f"{REGIMES[sequential].capitalize()}, {column}", values, growth)
+        label = f"{REGIMES[sequential].capitalize()}, {column}"
+        line, losers = _line(table, column, growth_column, label)
         if line is not None:
             out.append(line)
             if losers:
@@ -460,11 +469,7 @@ def verdict(runs: pd.DataFrame) -> list[str]:
             column = f"{title} at n = {top}"
             if column not in spatial:
                 continue
-            keep = spatial[pd.to_numeric(spatial[column], errors="coerce").notna()]
-            values = dict(zip(keep["method"], keep[column].astype(float), strict=True))
-            growth = dict(zip(keep["method"], keep[f"{title}: growth"], strict=True))
-            losers = _losses(values)
-            line = _compare(f"Spatial mode, {column}", values, growth)
+            line, losers = _line(spatial, column, f"{title}: growth", f"Spatial mode, {column}")
             if line is not None:
                 out.append(line)
                 if losers:
