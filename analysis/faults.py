@@ -63,11 +63,7 @@ def fault_free(results: Results) -> Results:
     keep = ~_faulty(runs)
     if "loss" in runs:
         keep &= runs["loss"] == 0
-    runs = runs[keep].reset_index(drop=True)
-    joins = results.joins
-    if len(joins):
-        joins = joins[joins["run_key"].isin(set(runs["run_key"]))].reset_index(drop=True)
-    return Results(runs, joins, results.errors)
+    return results.subset(runs[keep])
 
 
 def error_counts(errors: pd.DataFrame) -> pd.DataFrame:

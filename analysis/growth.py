@@ -69,11 +69,7 @@ def collapse(results: Results) -> Results:
     repeated = index.isin(groups)
     lowest = runs.groupby(["formation", "arrival", "n_agents"])["seed"].transform("min")
     keep = ~repeated | (runs["seed"] == lowest)
-    kept = runs[keep]
-    joins = results.joins
-    if len(joins):
-        joins = joins[joins["run_key"].isin(set(kept["run_key"]))]
-    return Results(kept.reset_index(drop=True), joins.reset_index(drop=True), results.errors)
+    return results.subset(runs[keep])
 
 
 def sizes(runs: pd.DataFrame) -> list[int]:

@@ -155,11 +155,7 @@ def thesis_only(results: Results) -> Results:
         runs = runs[(runs["loss"] == 0) & (runs["switches"].fillna("") == "") & _no_failure(runs)]
     if (~_spatial(runs)).any():  # (the rest of the report: scripted joins one at a time)
         runs = runs[_regime(runs, True) & ~_spatial(runs)]
-    keys = set(runs["run_key"])
-    joins = results.joins
-    if len(joins):
-        joins = joins[joins["run_key"].isin(keys)]
-    return Results(runs.reset_index(drop=True), joins.reset_index(drop=True), results.errors)
+    return results.subset(runs)
 
 
 def _methods(runs: pd.DataFrame) -> list[str]:
