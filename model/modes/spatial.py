@@ -463,11 +463,17 @@ class Spatial:
         """Every agent on the frame to its current place (world and Mesa), in one vectorised
         step: what ``FormationModel.sync_positions`` does one agent at a time."""
         model = self.model
-        now = model.time
         riders = [a for a in model.agents if a.offset is not None and a.detour is None]
         if not riders:
             return
-        offsets = np.array([a.shown_offset(now) for a in riders])
+        for agent, pos in zip(riders, self._slots_now(riders), strict=True):
+            agent.world_pos = pos
+        self._place(riders)
+
+    def _slots_now(self, riders: list[FormationAgent]) -> np.ndarray:
+        """The riders' places on the frame now, one row each: ``to_world`` in one step."""
+        model = self.model
+        offsets = np.array([a.shown_offset(model.time) for a in riders])
         heads = np.array([a.heading for a in riders])
         x, y = offsets[:, 0], offsets[:, 1]
         hx, hy = heads[:, 0], heads[:, 1]
@@ -475,9 +481,7 @@ class Spatial:
         world = np.empty((len(riders), 2))
         world[:, 0] = origin[0] + d * (x * hy + y * hx)  # (to_world: r = (hy, -hx))
         world[:, 1] = origin[1] + d * (x * -hx + y * hy)
-        for agent, pos in zip(riders, world, strict=True):
-            agent.world_pos = pos
-        self._place(riders)
+        return world
 
     def _discover(self, agent: FormationAgent, member: FormationAgent) -> None:
         """Contact: the free agent starts the Discovered-agent negotiation (row b)."""
@@ -519,18 +523,10 @@ class Spatial:
         for the tick's motion, so every rider it leaves out is one the exact test refuses."""
         if not riders or not len(self._bounds):
             return []
-        model = self.model
-        now = model.time
-        offsets = np.array([a.shown_offset(now) for a in riders])
-        heads = np.array([a.heading for a in riders])
-        x, y = offsets[:, 0], offsets[:, 1]
-        hx, hy = heads[:, 0], heads[:, 1]
-        origin, d = model.frame.origin(), model.spacing
-        px = origin[0] + d * (x * hy + y * hx)  # (right_vector(h) is (hy, -hx))
-        py = origin[1] + d * (-x * hx + y * hy)
+        world = self._slots_now(riders)
         cx, cy, r = self._bounds[:, 0], self._bounds[:, 1], self._bounds[:, 2]
-        gap = np.hypot(px[:, None] - cx, py[:, None] - cy) - r
-        room = self.margin + model.formation_velocity * MOTION_DT + 0.01 * d
+        gap = np.hypot(world[:, :1] - cx, world[:, 1:] - cy) - r
+        room = self.margin + self.model.formation_velocity * MOTION_DT + 0.01 * self.model.spacing
         near = (gap < room).any(axis=1)
         return [a for a, yes in zip(riders, near, strict=True) if yes]
 
